@@ -41,7 +41,7 @@ import numpy as np
 
 from .errors import CaseError
 from .ground import cache as gcache
-from .ground.fta import building_adjustment
+from .receiver_levels import BAND_RANGE, building_sources, level_bands, receiver_levels, receiver_vlz  # noqa: F401
 from .receivers import (GROUND_SECTIONS, RECEIVER_VARIABLES, GroundSpec, PipModel, PipParams,  # noqa: F401
                         PropagationParams, ReceiverParams, ground_from_dict)
 
@@ -49,10 +49,6 @@ __all__ = ["coupled_invert_force", "CoupledForce", "propagate", "receiver_levels
            "with_receivers", "propagate_dataset", "load_ground", "default_cache_dir", "track_foot_stiffness"]
 
 log = logging.getLogger(__name__)
-
-#: one-third-octave bands of the receiver levels (nominal centres 4-100 Hz)
-BAND_RANGE = (4.0, 100.0)
-
 
 def default_cache_dir() -> Path:
     """``$METROVIB_CACHE`` or ``$XDG_CACHE_HOME/metrovib/ground`` (``~/.cache/metrovib/ground``)."""
@@ -209,132 +205,6 @@ def _correction_table(track, ground, freqs, xi, cache_dir):
     return C
 
 
-# ---------------------------------------------------------------- receivers and levels
-def _band_ms(x, dt, bands):
-    """Band mean square of the columns of x over the record, exact-centre bands [u^2], (n_band, n_col)."""
-    from scipy.fft import rfft, rfftfreq
-
-    n = x.shape[0]
-    P = np.abs(rfft(x - x.mean(0), axis=0)) ** 2 / n ** 2
-    P[1:] *= 2.0
-    if n % 2 == 0:
-        P[-1] /= 2.0
-    f = rfftfreq(n, dt)
-    lo, hi = bands * 10 ** -0.05, bands * 10 ** 0.05
-    return np.array([P[(f >= a) & (f < b)].sum(0) for a, b in zip(lo, hi)])
-
-
-def level_bands(n_time, dt, fmax):
-    """One-third-octave bands a record can carry: nominal 4-100 Hz, at most ``fmax``, and at least
-    one bandwidth per record length (``f_c >= 4.4 / T``). Returns (nominal, exact) [Hz].
-
-    Parameters
-    ----------
-    n_time : int
-        Number of samples of the record [-].
-    dt : float
-        Time step [s]; the record lasts T = n_time dt and its Nyquist frequency 0.5 / dt also
-        bounds the bands.
-    fmax : float
-        Highest frequency of the propagation [Hz].
-    """
-    from .assess import third_octave_centres
-
-    T = n_time * dt
-    lo = max(BAND_RANGE[0], 4.4 / T)
-    hi = min(BAND_RANGE[1], fmax / 10 ** 0.05, 0.5 / dt / 10 ** 0.05)
-    if hi < lo * 10 ** 0.05:
-        raise CaseError(f"run: the record of {T:.3g} s is too short for one-third-octave receiver levels up "
-                        f"to {hi:.3g} Hz (needs >= {4.4 / hi:.3g} s)", key="run.x_end")
-    nominal, exact = third_octave_centres(lo * 10 ** 0.05, hi)
-    ok = (exact >= lo * 0.999) & (exact <= hi * 1.001)
-    return nominal[ok], exact[ok]
-
-
-def receiver_vlz(acceleration, dt, adjustment):
-    """GB 10070/10071 Z vibration level VLz [dB re 1e-6 m/s^2] of each receiver's whole record.
-
-    :func:`metrovib.assess.metrics.record_vlz` (ISO 2631-1:1985 Z weights over 1-80 Hz; records
-    shorter than 4.33 s zero-padded and rescaled to their duration); the floor value adds the
-    receiver's flat FTA building adjustment (its first band), an approximation: GB 10070 judges
-    the floor of the building. NaN where the sampling rate cannot carry the 80 Hz band.
-
-    Parameters
-    ----------
-    acceleration : array_like, shape (n_time, R)
-        Receiver vertical acceleration histories [m/s^2].
-    dt : float
-        Time step [s].
-    adjustment : array_like, shape (n_band, R)
-        Building adjustments [dB] (``building_adjustment`` of :func:`receiver_levels`).
-
-    Returns
-    -------
-    dict with ``receiver_vlz_db`` and ``floor_vlz_db``, shape (R,) [dB re 1e-6 m/s^2]
-    """
-    from .assess.metrics import record_vlz
-
-    a = np.asarray(acceleration, dtype=float)
-    vlz = np.full(a.shape[1], np.nan)
-    for i in range(a.shape[1]):
-        try:
-            vlz[i] = record_vlz(a[:, i] - a[:, i].mean(), 1.0 / dt)
-        except ValueError:
-            pass
-    adj = np.asarray(adjustment, dtype=float)
-    return {"receiver_vlz_db": vlz, "floor_vlz_db": vlz + (adj[0] if adj.size else 0.0)}
-
-
-def receiver_levels(velocity, dt, ground: GroundSpec, bands):
-    """Free-field and floor one-third-octave levels of receiver velocity histories.
-
-    Band rms over the record (the passage), via :func:`metrovib.assess.third_octave_levels`, and
-    the FTA level (maximum 1 s running rms, :func:`metrovib.assess.fta_velocity_level`; half the
-    record for records shorter than 2 s);
-    VdB re 1 micro-inch/s (:func:`metrovib.assess.velocity_level_db`) and dB re 1e-8 m/s; the floor
-    level adds the FTA building adjustment (:func:`metrovib.ground.building_adjustment`) of the
-    receiver's ``building`` (0 dB without one).
-
-    Parameters
-    ----------
-    velocity : array_like, shape (n_time, R)
-        Receiver velocity histories [m/s], one column per receiver of ``ground``.
-    dt : float
-        Time step [s], uniform.
-    ground : GroundSpec
-        Ground case; its receivers give the buildings for the floor levels.
-    bands : array_like, shape (n_band,)
-        Exact one-third-octave centre frequencies [Hz] (as from :func:`level_bands`).
-
-    Returns
-    -------
-    dict of name -> ndarray (see :data:`RECEIVER_VARIABLES`)
-    """
-    from .assess import third_octave_levels, velocity_level_db
-
-    v = np.asarray(velocity, dtype=float)
-    fs = 1.0 / dt
-    bands = np.asarray(bands, dtype=float)
-    lo, hi = float(bands[0]), float(bands[-1])
-    rms = np.array([third_octave_levels(v[:, i] - v[:, i].mean(), fs, lo, hi, ref=1e-8).rms
-                    for i in range(v.shape[1])]).T                                    # (n_band, R)
-    adj = np.zeros_like(rms)
-    for i, r in enumerate(ground.receivers):
-        if r.building is not None:
-            adj[:, i] = building_adjustment(r.building, bands, floors_above_grade=r.floors_above_grade).total
-    with np.errstate(divide="ignore"):
-        vdb = velocity_level_db(rms)
-        si = 20 * np.log10(rms / 1e-8)
-    from .assess import fta_velocity_level
-
-    window = min(1.0, 0.5 * v.shape[0] * dt)
-    fta = np.array([fta_velocity_level(v=v[:, i], fs=fs, window=window) for i in range(v.shape[1])])
-    return {"receiver_fta_vdb": fta, "floor_fta_vdb": fta + adj[0],
-            "receiver_velocity_level": si, "receiver_vdb": vdb, "building_adjustment": adj,
-            "floor_vdb": vdb + adj, "floor_velocity_level": si + adj,
-            "floor_vdb_max": np.max(vdb + adj, axis=0)}
-
-
 def propagate(series: dict, time, track, ground: GroundSpec, *, workers=1, cache_dir=None) -> tuple[dict, dict, dict]:
     """Receivers of a run: the invert force, the receiver histories and their levels.
 
@@ -397,13 +267,14 @@ def propagate(series: dict, time, track, ground: GroundSpec, *, workers=1, cache
                    receiver_x=pts[:, 0], receiver_y=pts[:, 1], receiver_z=pts[:, 2],
                    receiver_building=np.array([r.building or "" for r in ground.receivers], dtype=str))
         out.update(receiver_levels(rr.velocity, dt, ground, bands))
-        out.update(receiver_vlz(rr.acceleration, dt, out["building_adjustment"]))
+        out.update(receiver_vlz(rr.acceleration, dt, out["building_adjustment"], ground))
         coords["receiver"] = [r.name for r in ground.receivers]
         info = rr.attrs
         attrs.update(transfer_n_modes_max=int(np.max(info["n_modes"])),
                      transfer_n_xi_max=int(np.max(info["n_xi"])),
                      transfer_converged=int(bool(np.all(info["converged"]))),
                      transfer_n_freqs=int(len(info["transfer_freqs"])), fmax=float(p.fmax),
+                     building_sources=building_sources(ground),
                      wall_time_receivers_s=_time.perf_counter() - t1)
     return out, coords, attrs
 

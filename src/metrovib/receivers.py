@@ -14,7 +14,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from .ground.fta import BUILDINGS
+from .ground.buildings import BUILDING_METHODS, BUILDINGS
 from .ground.params import SoilParams, TunnelParams
 from .halfspace.params import LayeredSoilParams
 from .params import Finite, Params, Positive
@@ -39,11 +39,14 @@ RECEIVER_VARIABLES = {
     "receiver_y": (("receiver",), "m", "receiver horizontal offset from the tunnel axis"),
     "receiver_z": (("receiver",), "m", "receiver height above the tunnel axis"),
     "receiver_building": (("receiver",), "1", "FTA building type at the receiver ('' for none)"),
+    "receiver_building_method": (("receiver",), "1",
+                                 "building adjustment method at the receiver: general, detailed ('' for none)"),
     "receiver_velocity_level": (("band", "receiver"), "dB re 1e-8 m/s",
                                 "one-third-octave velocity level of the free field at the receiver"),
     "receiver_vdb": (("band", "receiver"), "VdB re 1 micro-inch/s",
                      "one-third-octave velocity level of the free field at the receiver"),
-    "building_adjustment": (("band", "receiver"), "dB", "FTA building adjustment (0 without building)"),
+    "building_adjustment": (("band", "receiver"), "dB",
+                            "FTA building adjustment per band, general or detailed method (0 without building)"),
     "floor_vdb": (("band", "receiver"), "VdB re 1 micro-inch/s",
                   "one-third-octave floor velocity level (free field + building adjustment)"),
     "floor_velocity_level": (("band", "receiver"), "dB re 1e-8 m/s",
@@ -52,12 +55,14 @@ RECEIVER_VARIABLES = {
     "receiver_fta_vdb": (("receiver",), "VdB re 1 micro-inch/s",
                          "FTA velocity level of the free field: maximum 1 s running rms"),
     "floor_fta_vdb": (("receiver",), "VdB re 1 micro-inch/s",
-                      "FTA velocity level on the floor: receiver_fta_vdb + the (flat) building adjustment"),
+                      "FTA velocity level on the floor: receiver_fta_vdb + the flat adjustment (general), or of "
+                      "the history through the per-band adjustments (detailed)"),
     "force_density": (("band",), "dB re 1 N/m^0.5", "FTA force density of the invert force"),
     "receiver_vlz_db": (("receiver",), "dB re 1e-6 m/s^2",
                         "GB 10070 Z vibration level VLz of the free field over the record"),
     "floor_vlz_db": (("receiver",), "dB re 1e-6 m/s^2",
-                     "GB 10070 VLz on the floor: receiver_vlz_db + the (flat) building adjustment"),
+                     "GB 10070 VLz on the floor: receiver_vlz_db + the flat adjustment (general), or of the "
+                     "bands with the per-band adjustments (detailed)"),
     "substructure_force_change": (("band",), "dB",
                                   "band level of invert_force_per_metre minus that of the rigid-invert force"),
 }
@@ -75,12 +80,19 @@ class ReceiverParams(Params):
                                                    "allowed: " + ", ".join(BUILDINGS))
     floors_above_grade: Annotated[int, Field(ge=0, le=10)] = Field(
         0, description="floor of the receiver above grade for the FTA floor attenuation (0 = ground floor)")
+    building_method: str = Field(
+        "general", description="building adjustment: 'general' (FTA general assessment, flat coupling loss "
+                               "and +6 dB) or 'detailed' (per-band FTA detailed-assessment coupling-loss "
+                               "curves and ANC 2001 floor amplification); allowed: " + ", ".join(BUILDING_METHODS))
     horizontal: bool = Field(False, description="also the horizontal motion (not available yet: must be false)")
 
     @model_validator(mode="after")
     def _checks(self):
         if self.building is not None and self.building not in BUILDINGS:
             raise ValueError(f"@building: unknown building type {self.building!r}; allowed: {', '.join(BUILDINGS)}")
+        if self.building_method not in BUILDING_METHODS:
+            raise ValueError(f"@building_method: unknown method {self.building_method!r}; allowed: "
+                             f"{', '.join(BUILDING_METHODS)}")
         if self.horizontal:
             raise ValueError("@horizontal: horizontal receiver motion is not available yet "
                              "(metrovib.ground.receiver_response is vertical only); allowed: false")

@@ -5,7 +5,8 @@ Source: U.S. Federal Transit Administration, *Transit Noise and Vibration Impact
 FTA Report No. 0123, September 2018, §6.5 (Detailed Vibration Analysis; first in the May 2006
 edition, FTA-VA-90-1003-06, Chapter 11). The FTA method works in one-third-octave bands:
 ``L_v = L_F + TM_line + C_build``, with L_F the force density level of the train, TM_line the line
-transfer mobility of the ground path and C_build the building adjustment.
+transfer mobility of the ground path and C_build the building adjustment (:mod:`.buildings`:
+the general method's flat values or the detailed method's per-band curves).
 
 Here every level is in SI: L_F in dB re 1 N/m^0.5, TM_line in dB re 1 (m/s)/(N/m^0.5), so that
 L_F + TM_line is a velocity level in dB re 1 m/s; :func:`velocity_levels` converts to
@@ -15,18 +16,18 @@ the SI form is the same equation with consistent references.)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.fft import rfft, rfftfreq
 
 from ..errors import CaseError
 from . import cache
+from .buildings import (BUILDING_METHODS, BUILDINGS, FLOOR_RESONANCE, BuildingAdjustment,  # noqa: F401
+                        building_adjustment)
 from .receivers import group_receivers
 from .transfer import _check_tol, map_frequencies, resolve, table_task
 
 __all__ = ["third_octave_bands", "band_lines", "line_transfer_mobility", "force_density",
-           "velocity_levels", "BUILDINGS", "BuildingAdjustment", "building_adjustment",
+           "velocity_levels", "BUILDINGS", "BUILDING_METHODS", "BuildingAdjustment", "building_adjustment",
            "V_REF_VDB", "V_REF_SI"]
 
 V_REF_VDB = 25.4e-9      # 1 micro-inch/s in m/s (FTA VdB reference)
@@ -196,95 +197,3 @@ def velocity_levels(level_re_1ms):
     """
     L = np.asarray(level_re_1ms, dtype=float)
     return L - 20 * np.log10(V_REF_VDB), L - 20 * np.log10(V_REF_SI)
-
-
-# FTA 2018 Table 6-11 (2006: Table 10-1), "Adjustment factors for generalized predictions of
-# ground-borne vibration and noise": coupling to building foundation [dB]. Recalled from the
-# manual, not re-read from its text for this code: check before relying on them.
-BUILDINGS = {
-    "wood_frame_house": -5.0,
-    "1-2_story_commercial": -7.0,
-    "2-4_story_masonry": -10.0,
-    "large_masonry_on_piles": -10.0,
-    "large_masonry_on_spread_footings": -13.0,
-    "foundation_in_rock": 0.0,
-}
-FLOOR_RESONANCE = 6.0            # amplification due to resonances of floors, walls, ceilings [dB]
-
-
-def _floor_attenuation(floors):
-    """-2 dB per floor for floors 1-5 above grade, -1 dB per floor for floors 6-10 (same table)."""
-    f = int(floors)
-    return -2.0 * min(f, 5) - 1.0 * max(0, min(f, 10) - 5)
-
-
-@dataclass(frozen=True)
-class BuildingAdjustment:
-    """FTA building adjustment C_build per band [dB]: coupling loss + floor attenuation + resonance.
-
-    Attributes
-    ----------
-    name : str
-    bands : ndarray, shape (n_bands,)
-        [Hz].
-    coupling, floor_attenuation, amplification, total : ndarray, shape (n_bands,)
-        [dB]; the FTA values are single numbers applied to every band (see
-        :func:`building_adjustment`).
-    """
-
-    name: str
-    bands: np.ndarray
-    coupling: np.ndarray
-    floor_attenuation: np.ndarray
-    amplification: np.ndarray
-    total: np.ndarray
-
-    def floor_levels(self, ground_velocity_rms):
-        """Floor velocity levels from the free-field band rms velocity [m/s], shape (n_bands,).
-
-        Returns
-        -------
-        (VdB re 1 micro-inch/s, dB re 1e-8 m/s), each shape (n_bands,).
-        """
-        v = np.asarray(ground_velocity_rms, dtype=float)
-        with np.errstate(divide="ignore"):
-            L = 20 * np.log10(v) + self.total
-        return velocity_levels(L)
-
-
-def building_adjustment(name, bands, *, floors_above_grade=0, resonance=True):
-    """FTA building adjustment by building / foundation type.
-
-    From FTA Report No. 0123 (September 2018), Table 6-11 (the same values as the 2006 manual's
-    Table 10-1): coupling loss to the foundation by type, -2 dB per floor (floors 1-5 above grade)
-    and -1 dB per floor (6-10), +6 dB for resonances of floors, walls and ceilings. **Flagged**:
-    the values were recalled, not re-read from the manual for this code; they are broadband
-    single numbers and are applied flat to every band here, whereas the Detailed Assessment
-    (§6.5) uses frequency-dependent coupling curves that are not reproduced.
-
-    Parameters
-    ----------
-    name : str
-        One of :data:`BUILDINGS`.
-    bands : array_like, shape (n_bands,)
-        Centre frequencies [Hz].
-    floors_above_grade : int
-        Receiver floor (0 = ground floor).
-    resonance : bool
-        Include the +6 dB floor/wall resonance amplification.
-
-    Returns
-    -------
-    BuildingAdjustment
-    """
-    if name not in BUILDINGS:
-        raise CaseError(f"building: unknown type {name!r}; allowed: {', '.join(BUILDINGS)}", key="building")
-    if not (isinstance(floors_above_grade, int) and 0 <= floors_above_grade <= 10):
-        raise CaseError(f"floors_above_grade: must be an integer 0..10 (got {floors_above_grade!r})",
-                        key="floors_above_grade")
-    bands = np.asarray(bands, dtype=float)
-    one = np.ones_like(bands)
-    c = BUILDINGS[name] * one
-    fl = _floor_attenuation(floors_above_grade) * one
-    amp = (FLOOR_RESONANCE if resonance else 0.0) * one
-    return BuildingAdjustment(name, bands, c, fl, amp, c + fl + amp)
