@@ -2,7 +2,13 @@
 
 All realisations share the track, vehicle, factorisation, wheel positions and contact
 compliance; only the irregularity (and so the contact forces and states) differ. Each member's
-result is identical, to rounding, to its single run with the same seed.
+result is identical, to rounding, to its single run with the same seed (bit for bit when the
+block is run by the single-run kernel, fewer than :data:`MIN_MULTI` seeds).
+
+:func:`ensemble_receivers` adds the receivers of a case with ``[tunnel]``, ``[soil]`` and
+``[[receivers]]`` to every member: the transfer functions (and the substructure correction) do
+not depend on the train or the irregularity, so they are computed once and reused for every
+seed; each member then equals its single run with receivers.
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ from .model import build_model
 from .results import Result
 from .simulate import engine_error, initial_outputs, make_result
 
-__all__ = ["simulate_ensemble", "parse_seeds", "BLOCK"]
+__all__ = ["simulate_ensemble", "ensemble_receivers", "parse_seeds", "BLOCK"]
 
 #: realisations per compiled pass
 BLOCK = 64
@@ -110,3 +116,42 @@ def simulate_ensemble(case: Case, seeds, *, block: int = BLOCK, progress=None) -
         r.counters["wall_time_s"] = wall
         r.counters["ensemble_size"] = len(seeds)
     return results
+
+
+def ensemble_receivers(case: Case, results, *, workers=1, cache_dir=None, progress=None) -> list[Result]:
+    """The members of an ensemble with their receivers (:func:`metrovib.propagation.with_receivers`).
+
+    Parameters
+    ----------
+    case : Case
+        The ensemble's case; its ``ground`` (tunnel, soil, receivers) is used for every member.
+    results : list of Result
+        Members from :func:`simulate_ensemble` (each holding ``blocked_invert_force_per_metre`` [N/m]).
+    workers : int or distributed.Client
+        Processes over frequencies for the transfer functions (computed for the first member).
+    cache_dir : str or Path, optional
+        Disk cache of the transfer functions; with or without it the tables are kept in memory
+        for the whole ensemble (:func:`metrovib.ground.cache.in_memory`).
+    progress : callable, optional
+        ``progress(members_done, n_members)`` after each member (counts [-]).
+
+    Returns
+    -------
+    list of Result
+        The members with the receiver variables, in the order of ``results`` (``results`` itself
+        when the case has no ground sections).
+    """
+    if case.ground is None:
+        return list(results)
+    from .ground import cache as gcache
+    from .propagation import with_receivers
+    from .track import build_track
+
+    track = build_track(case.track)
+    out: list[Result] = []
+    with gcache.in_memory():
+        for res in results:
+            out.append(with_receivers(res, case.ground, track, workers=workers, cache_dir=cache_dir))
+            if progress is not None:
+                progress(len(out), len(results))
+    return out

@@ -47,7 +47,8 @@ def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
 
     case = _load(case_file)
     if seeds is not None:
-        return _run_seeds(case, case_file, output, seeds, csv, quiet)
+        return _run_seeds(case, case_file, output, seeds, csv, quiet,
+                          receivers=dict(workers=workers, cache_dir=cache_dir, no_cache=no_cache))
     if output.suffix.lower() not in (".nc", ".csv"):
         fail(CaseError(f"--output: {output.name!r} must end in .nc or .csv"), 2)
     if engine is not None and engine not in ENGINE_NAMES:
@@ -139,9 +140,10 @@ def _progress(quiet):
                     TimeElapsedColumn(), TimeRemainingColumn(), console=err, disable=quiet, transient=True)
 
 
-def _run_seeds(case, case_file, output, seeds_text, csv, quiet):
-    """``run --seeds``: an ensemble, one result file per seed and a table of statistics."""
-    from ..ensemble import parse_seeds, simulate_ensemble
+def _run_seeds(case, case_file, output, seeds_text, csv, quiet, receivers=None):
+    """``run --seeds``: an ensemble, one result file per seed and a table of statistics; with
+    ground sections each seed's file carries its receivers (transfer functions computed once)."""
+    from ..ensemble import ensemble_receivers, parse_seeds, simulate_ensemble
 
     t0 = time.perf_counter()
     try:
@@ -152,6 +154,19 @@ def _run_seeds(case, case_file, output, seeds_text, csv, quiet):
         with _progress(quiet) as bar:
             task = bar.add_task(f"{case.name or case_file.stem} x{len(seeds)}", total=len(seeds))
             results = simulate_ensemble(case, seeds, progress=lambda d, n: bar.update(task, completed=d))
+        if case.ground is not None:
+            from ..propagation import default_cache_dir
+
+            opts = receivers or {}
+            cache = None if opts.get("no_cache") else (opts.get("cache_dir") or default_cache_dir())
+            t1 = time.perf_counter()
+            with _progress(quiet) as bar:
+                task = bar.add_task("receivers", total=len(seeds))
+                results = ensemble_receivers(case, results, workers=opts.get("workers", 1), cache_dir=cache,
+                                             progress=lambda d, n: bar.update(task, completed=d))
+            err.print(f"receivers: {len(case.ground.receivers)} x {len(seeds)} seeds in "
+                      f"{time.perf_counter() - t1:.1f} s (coupling {case.ground.propagation.coupling}; "
+                      f"transfer functions shared by the seeds)")
     except CaseError as exc:
         fail(exc, 2)
     except SimulationError as exc:
@@ -170,6 +185,10 @@ def _run_seeds(case, case_file, output, seeds_text, csv, quiet):
     for i, (lay, x) in enumerate(zip(results[0].probe_layer, results[0].probe_x)):
         rows[f"{lay} @ {x:g} m peak displacement (mm)"] = [1e3 * np.max(r["displacement"][:, i]) for r in results]
         rows[f"{lay} @ {x:g} m peak |acc| (m/s²)"] = [np.max(np.abs(r["acceleration"][:, i])) for r in results]
+    if "floor_fta_vdb" in results[0].series:
+        for i, name in enumerate(results[0].coords["receiver"]):
+            rows[f"receiver {name}: floor FTA level (VdB)"] = [r["floor_fta_vdb"][i] for r in results]
+            rows[f"receiver {name}: max band floor level (VdB)"] = [r["floor_vdb_max"][i] for r in results]
     for name, vals in rows.items():
         v = np.asarray(vals)
         tab.add_row(name, f"{v.mean():.4g}", f"{v.std(ddof=1) if v.size > 1 else 0.0:.3g}", f"{v.min():.4g}",

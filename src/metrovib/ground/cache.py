@@ -4,10 +4,15 @@ The key is the SHA-256 of a canonical JSON of the inputs (schemas dumped to dict
 frequencies, tolerance, options, the cache format version). Files are written atomically: to a
 temporary file in the same directory, then ``os.replace``; a reader never sees a partial file,
 and concurrent writers of the same key both leave a complete file.
+
+:func:`in_memory` adds a cache in the process for the duration of a ``with`` block, with or
+without a cache directory: an ensemble computes each transfer-function table once and reuses it
+for every seed (the tables do not depend on the train or the irregularity).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -17,9 +22,29 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cache_key", "load", "save", "CACHE_VERSION"]
+__all__ = ["cache_key", "load", "save", "in_memory", "CACHE_VERSION"]
 
 CACHE_VERSION = 1
+
+_memory: dict | None = None          # (kind, key) -> arrays, inside ``with in_memory():``
+
+
+@contextlib.contextmanager
+def in_memory():
+    """Keep every table loaded or saved inside the block in memory (nested blocks share one store).
+
+    :func:`load` looks there first, :func:`save` stores there too (and on disk if a cache directory
+    is given); copies are handed out, so a caller's changes do not reach the store.
+    """
+    global _memory
+    outer = _memory
+    if outer is None:
+        _memory = {}
+    try:
+        yield
+    finally:
+        if outer is None:
+            _memory = None
 
 
 def _canon(obj):
@@ -55,6 +80,8 @@ def _path(cache_dir, kind, key):
 
 def load(cache_dir, kind, key):
     """The cached arrays as a dict, or None (no cache dir, no file, or unreadable file)."""
+    if _memory is not None and (kind, key) in _memory:
+        return {k: v.copy() for k, v in _memory[(kind, key)].items()}
     if cache_dir is None:
         return None
     path = _path(cache_dir, kind, key)
@@ -62,13 +89,18 @@ def load(cache_dir, kind, key):
         with np.load(path, allow_pickle=False) as data:
             if str(data["key"]) != key:
                 return None
-            return {k: data[k] for k in data.files if k != "key"}
+            out = {k: data[k] for k in data.files if k != "key"}
     except (OSError, KeyError, ValueError):
         return None
+    if _memory is not None:
+        _memory[(kind, key)] = {k: v.copy() for k, v in out.items()}
+    return out
 
 
 def save(cache_dir, kind, key, **arrays):
     """Write arrays atomically under the key; returns the path (or None without cache dir)."""
+    if _memory is not None:
+        _memory[(kind, key)] = {k: np.array(v, copy=True) for k, v in arrays.items()}
     if cache_dir is None:
         return None
     cache_dir = Path(cache_dir)

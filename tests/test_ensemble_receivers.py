@@ -1,0 +1,89 @@
+"""Ensembles of a case with receivers: every seed carries its receivers, the transfer functions and
+the substructure correction are computed once, each member equals its single run bit for bit."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import metrovib
+from metrovib.cli.main import app
+from metrovib.ensemble import ensemble_receivers
+from metrovib.model import build_model
+from metrovib.propagation import with_receivers
+from metrovib.results import open_result
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+SEEDS = [1, 2, 3]
+
+
+def _case():
+    """The paper track (60 m, one wheel on FRA class 6) over 24 m, one receiver, a few frequencies."""
+    base = metrovib.load_case(EXAMPLES / "paper_40ms.toml").to_dict()
+    base["track"]["length"] = 60.0
+    base["irregularity"]["wavelength_max"] = 60.0
+    base["run"].update(speed=20.0, dt=5e-4, x_start=18.0, x_end=42.0)
+    base["output"] = {"probes": [{"layer": "base", "x": 30.0}], "every": 2}
+    base.update(tunnel=dict(model="pip_thin", radius=3.0, thickness=0.25, E=50e9, poisson=0.3, density=2500.0),
+                soil=dict(model="full_space", shear_wave_speed=250.0, compression_wave_speed=700.0,
+                          density=1900.0, loss_factor=0.1),
+                propagation=dict(fmax=14.0, freq_step=2.0, coupling_freq_step=7.0, x_window=4.0),
+                receivers=[dict(name="above", x=30.0, y=0.0, z=15.0, building="wood_frame_house",
+                                building_method="detailed")])
+    return metrovib.case_from_dict(base)
+
+
+class _Counter:
+    def __init__(self, fn):
+        self.fn, self.calls = fn, 0
+
+    def __call__(self, *args, **kwargs):
+        self.calls += 1
+        return self.fn(*args, **kwargs)
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """Counts of the transfer-table computations and of the substructure corrections."""
+    import metrovib.ground.timedomain as td
+    import metrovib.propagation as prop
+
+    tables, foot = _Counter(td.map_frequencies), _Counter(prop.track_foot_stiffness)
+    monkeypatch.setattr(td, "map_frequencies", tables)
+    monkeypatch.setattr(prop, "track_foot_stiffness", foot)
+    return tables, foot
+
+
+def test_ensemble_members_carry_their_receivers_equal_to_single_runs(counted, tmp_path, monkeypatch):
+    from metrovib.cli.common import console
+
+    monkeypatch.setattr(console, "width", 160)
+    case = _case()
+    tables, foot = counted
+    members = ensemble_receivers(case, metrovib.simulate_ensemble(case, SEEDS), cache_dir=tmp_path / "cache")
+    assert (tables.calls, foot.calls) == (1, 1)               # once for the three seeds
+    seed = 2
+    single_case = case.updated({"irregularity.seed": seed})
+    single = with_receivers(metrovib.simulate(single_case), case.ground, build_model(single_case).track)
+    assert (tables.calls, foot.calls) == (2, 2)               # no cache: computed afresh
+    member = members[SEEDS.index(seed)]
+    assert set(member.series) == set(single.series) and "floor_vdb" in member.series
+    for name, value in single.series.items():
+        assert np.array_equal(member[name], value), name        # bit for bit
+    assert not np.array_equal(members[0]["receiver_velocity"], members[1]["receiver_velocity"])
+    assert member.attrs["propagation_building_sources"].startswith("detailed: FTA 2018 detailed assessment")
+
+    # the command: one file per seed with its receivers, the tables from the cache the API wrote
+    (tmp_path / "case.toml").write_text(case.to_toml())
+    out = CliRunner().invoke(app, ["run", str(tmp_path / "case.toml"), "-o", str(tmp_path / "ens.nc"), "-q",
+                                   "--seeds", "2-3", "--cache", str(tmp_path / "cache"), "--no-csv"])
+    assert out.exit_code == 0, out.output
+    assert (tables.calls, foot.calls) == (2, 2)
+    assert "receiver above: floor FTA level (VdB)" in out.output
+    ds = open_result(tmp_path / "ens_seed2.nc")
+    for name in ("receiver_velocity", "floor_vdb", "floor_fta_vdb", "floor_vlz_db", "invert_force_per_metre"):
+        np.testing.assert_array_equal(ds[name].values, single[name])
+    assert list(ds["receiver_building_method"].values) == ["detailed"]
