@@ -254,3 +254,46 @@ def test_receivers_carry_the_gb10070_level_of_their_acceleration(run_with_receiv
     from metrovib.report.html import report_html
 
     assert "GB 10070 zones met" in report_html(r.to_xarray())
+
+
+def test_the_report_shows_the_detailed_building_adjustment_and_its_sources(run_with_receivers):
+    """Receivers recomputed with building_method = 'detailed' for 'above': the table names the method
+    and the sources, the path figure is drawn per band; the floor levels add the per-band values."""
+    import dataclasses
+
+    import tomli_w
+
+    from metrovib.ground.buildings import SOURCES
+    from metrovib.receiver_levels import receiver_levels
+    from metrovib.report.receivers import _adjustment_parts, _table, receivers_section
+
+    case, _, r = run_with_receivers
+    rec = (case.ground.receivers[0].model_copy(update={"building_method": "detailed"}), case.ground.receivers[1])
+    g = dataclasses.replace(case.ground, receivers=rec)
+    dt = float(r.time[1] - r.time[0])
+    new = receiver_levels(r["receiver_velocity"], dt, g, r.coords["band_exact"])
+    ds = r.to_xarray()
+    for k, v in new.items():
+        ds[k] = (ds[k].dims, v, ds[k].attrs)
+    ds.attrs["ground"] = tomli_w.dumps(g.to_dict())
+    # 2-4 storey masonry, ground floor, at the 4-25 Hz bands of this run: -loss + ANC amplification
+    loss = {4: 5, 5: 5, 6.3: 6, 8: 6, 10: 7, 12.5: 9, 16: 11, 20: 11, 25: 12}
+    amp = {4: 10, 5: 10, 6.3: 10, 8: 10, 10: 10, 12.5: 10, 16: 10, 20: 10, 25: 11}
+    expected = [-loss[float(b)] + amp[float(b)] for b in ds["band"].values]
+    np.testing.assert_array_equal(ds["building_adjustment"].values[:, 0], expected)
+    np.testing.assert_array_equal(ds["floor_vdb"].values[:, 0], ds["receiver_vdb"].values[:, 0] + expected)
+    coupling, amplification, general = _adjustment_parts(ds, 0)
+    np.testing.assert_array_equal(coupling + amplification, expected)
+    np.testing.assert_array_equal(general.total, -4.0)
+    assert _adjustment_parts(ds, 1) is None
+    table = _table(ds)
+    assert "<td>detailed</td>" in table and "<td>—</td>" in table
+    assert html_escape(SOURCES["detailed"]) in table and "UMTA-MA-06-0049-83-4" in table
+    sec = receivers_section(ds, 1, lambda png, n, caption: f"<figure>{n}: {caption}</figure>")
+    assert sec.count("<figure>") == 3 and "per-band detailed-assessment coupling curves" in sec
+
+
+def html_escape(text):
+    import html
+
+    return html.escape(text)

@@ -24,11 +24,55 @@ UNCERTAINTY = (
     "(at the surface, near-vertical arrivals roughly double, about +6 dB), no layering, no water table. "
     "Soil wave speeds and density known to ±15 % move receiver levels by several dB (PiP studies "
     "report up to 6 dB), moving the receiver by 5 m can change a band by more than 5 dB, and absolute "
-    "predictions of this kind are rarely better than 10 dB. The building adjustments are FTA's "
-    "generic, frequency-independent values (recalled, not re-read from the manual: check them), not "
-    "a model of this building. Tunnel dimensions and soil data of the worked example are partly "
+    "predictions of this kind are rarely better than 10 dB. The building adjustments are generic "
+    "tabulated values ({buildings}; taken as tabulated, not re-read from the sources: check them), "
+    "not a model of this building. Tunnel dimensions and soil data of the worked example are partly "
     "guessed (flagged in the case file). Read the levels as a comparison between designs and a first "
     "screening against the criteria, not as a compliance prediction.</p>")
+
+
+def _uncertainty(ds) -> str:
+    methods = {m for m in _methods(ds) if m}
+    what = {frozenset(): "none used here", frozenset({"general"}): "FTA's frequency-independent general-assessment "
+            "values", frozenset({"detailed"}): "FTA's per-band detailed-assessment coupling curves and a typical "
+            "suspended-floor amplification"}.get(frozenset(methods), "FTA's general values and per-band "
+                                                                    "detailed-assessment curves")
+    return UNCERTAINTY.format(buildings=what)
+
+
+def _methods(ds) -> list:
+    """Building adjustment method of each receiver ('' without building; 'general' in older files)."""
+    if "receiver_building_method" in ds:
+        return [str(m) for m in ds["receiver_building_method"].values]
+    return ["general" if str(b) else "" for b in ds["receiver_building"].values]
+
+
+def _receiver(ds, i) -> dict:
+    """The ``[[receivers]]`` entry of receiver ``i`` (from the ground or case attribute), {} if none."""
+    import tomllib
+
+    name = _names(ds)[i]
+    for key in ("ground", "case"):
+        if key in ds.attrs:
+            for r in tomllib.loads(ds.attrs[key]).get("receivers", []):
+                if r.get("name") == name:
+                    return r
+    return {}
+
+
+def _adjustment_parts(ds, i):
+    """(coupling, amplification, the other method's total) per band [dB], or None without building."""
+    from ..ground.buildings import building_adjustment
+
+    r = _receiver(ds, i)
+    if not r.get("building"):
+        return None
+    bands = ds["band_exact"].values if "band_exact" in ds else ds["band"].values
+    method = _methods(ds)[i] or "general"
+    kw = dict(floors_above_grade=int(r.get("floors_above_grade", 0)))
+    this = building_adjustment(r["building"], bands, method=method, **kw)
+    other = building_adjustment(r["building"], bands, method="general" if method == "detailed" else "detailed", **kw)
+    return this.coupling, this.amplification, other
 
 
 def has_receivers(ds) -> bool:
@@ -87,13 +131,21 @@ def fig_path(plt, ds, i):
     TM = Lv - LF
     adj = ds["building_adjustment"].values[:, i]
     floor = ds["floor_vdb"].values[:, i]
+    method = _methods(ds)[i]
     fig, axes = plt.subplots(4, 1, figsize=(7.0, 7.2), sharex=True, constrained_layout=True)
     rows = ((LF, "force density L_F\n[dB re 1 N/m^0.5]"), (TM, "transfer mobility\nTM = L_v − L_F\n"
                                                              "[dB re 1 (m/s)/(N/m^0.5)]"),
-            (adj, "building adjustment\n[dB]"), (floor, "floor level\n[VdB re 1 µin/s]"))
+            (adj, "building adjustment\nper band [dB]"), (floor, "floor level\n[VdB re 1 µin/s]"))
     for ax, (y, label) in zip(axes, rows):
-        ax.plot(x, y, marker="o", ms=3, lw=1.0)
+        ax.plot(x, y, marker="o", ms=3, lw=1.0, label=f"C_build ({method})" if y is adj and method else None)
         ax.set_ylabel(label, fontsize=7)
+    parts = _adjustment_parts(ds, i)
+    if parts is not None:
+        coupling, amplification, other = parts
+        axes[2].plot(x, coupling, ls="--", lw=0.8, label="coupling loss")
+        axes[2].plot(x, amplification, ls=":", lw=0.8, label="floor amplification")
+        axes[2].plot(x, other.total, ls="-.", lw=0.8, color="0.5", label=f"C_build ({other.method}, for comparison)")
+        axes[2].legend(fontsize=6, ncol=2, loc="best")
     for cat, color in ((2, "tab:orange"), (3, "tab:green")):
         axes[3].axhline(FTA_CRITERIA_VDB[cat]["frequent"], color=color, ls="--", lw=0.8)
     axes[3].set_xticks(x, [f"{b:g}" for b in bands], rotation=90)
@@ -118,7 +170,9 @@ def _gb_cells(ds, i) -> list:
 def _table(ds) -> str:
     bands = ds["band"].values
     show = [b for b in (31.5, 40.0, 50.0) if b in bands]
-    head = (["receiver", "x, y, z [m]", "building", "FTA level free field [VdB]", "FTA level floor [VdB]"]
+    methods = _methods(ds)
+    head = (["receiver", "x, y, z [m]", "building", "adjustment", "FTA level free field [VdB]",
+             "FTA level floor [VdB]"]
             + [f"floor {b:g} Hz [VdB]" for b in show] + ["FTA criteria met (frequent events)"]
             + (["floor VLz [dB]", "GB 10070 zones met (day / night)"] if "floor_vlz_db" in ds else []))
     rows = []
@@ -127,12 +181,23 @@ def _table(ds) -> str:
         met = [_CATEGORY[c] for c in (1, 2, 3) if fl <= FTA_CRITERIA_VDB[c]["frequent"]]
         b = str(ds["receiver_building"].values[i]) or "—"
         xyz = f"{float(ds['receiver_x'][i]):g}, {float(ds['receiver_y'][i]):g}, {float(ds['receiver_z'][i]):g}"
-        rows.append([name, xyz, b, f"{float(ds['receiver_fta_vdb'].values[i]):.1f}", f"{fl:.1f}"]
+        rows.append([name, xyz, b, methods[i] or "—", f"{float(ds['receiver_fta_vdb'].values[i]):.1f}", f"{fl:.1f}"]
                     + [f"{float(ds['floor_vdb'].sel(band=s).values[i]):.1f}" for s in show]
                     + ["; ".join(met) if met else "none"] + _gb_cells(ds, i))
     th = "".join(f"<th>{html.escape(h)}</th>" for h in head)
     tb = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><thead><tr>{th}</tr></thead><tbody>{tb}</tbody></table>"
+    return f"<table><thead><tr>{th}</tr></thead><tbody>{tb}</tbody></table>" + _sources(ds, methods)
+
+
+def _sources(ds, methods) -> str:
+    """Where the building adjustments of the table come from."""
+    from ..ground.buildings import SOURCES
+
+    used = [m for m in SOURCES if m in methods]
+    if not used:
+        return ""
+    items = "".join(f"<li><b>{m}</b>: {html.escape(SOURCES[m])}</li>" for m in used)
+    return f"<p>Building adjustments (floor = free field + C_build per band):</p><ul>{items}</ul>"
 
 
 def _soil(ds) -> dict:
@@ -201,12 +266,13 @@ def receivers_section(ds, first_figure: int, figure_html) -> str:
                  "adjustment) against the FTA ground-borne vibration criteria for frequent events (the criteria "
                  "apply to the overall level; drawn per band for orientation)."),
                 (fig_path(plt, ds, worst), f"The path from force to floor at receiver {_names(ds)[worst]} (the "
-                 "loudest): force density of the invert force, transfer mobility, building adjustment, floor "
-                 "level.")]
+                 "loudest): force density of the invert force, transfer mobility, building adjustment per band "
+                 "(with its coupling loss and floor amplification, and the other method for comparison), "
+                 "floor level.")]
         soil = _soil(ds)
         if soil.get("model") == "half_space":
             figs.append((fig_dispersion(plt, soil, float(ds.attrs.get("propagation_fmax", 100.0))),
                          "Rayleigh-wave dispersion of the layered soil (fundamental mode, undamped): compare "
                          "with a site's SASW/MASW survey; dashed, each layer's own Rayleigh speed."))
         blocks = [figure_html(png(f), first_figure + k, c) for k, (f, c) in enumerate(figs)]
-    return "\n".join(["<h2>At the receivers</h2>", _method(ds), _table(ds), *blocks, UNCERTAINTY])
+    return "\n".join(["<h2>At the receivers</h2>", _method(ds), _table(ds), *blocks, _uncertainty(ds)])
