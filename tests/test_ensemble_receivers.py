@@ -45,45 +45,76 @@ class _Counter:
         return self.fn(*args, **kwargs)
 
 
-@pytest.fixture
-def counted(monkeypatch):
-    """Counts of the transfer-table computations and of the substructure corrections."""
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Seeds 1-3 with receivers (disk cache), seed 2 alone without cache, and the computation counts
+    (transfer tables, substructure corrections) after each."""
     import metrovib.ground.timedomain as td
     import metrovib.propagation as prop
 
-    tables, foot = _Counter(td.map_frequencies), _Counter(prop.track_foot_stiffness)
-    monkeypatch.setattr(td, "map_frequencies", tables)
-    monkeypatch.setattr(prop, "track_foot_stiffness", foot)
-    return tables, foot
-
-
-def test_ensemble_members_carry_their_receivers_equal_to_single_runs(counted, tmp_path, monkeypatch):
-    from metrovib.cli.common import console
-
-    monkeypatch.setattr(console, "width", 160)
+    cache = tmp_path_factory.mktemp("ground-cache")
     case = _case()
-    tables, foot = counted
-    members = ensemble_receivers(case, metrovib.simulate_ensemble(case, SEEDS), cache_dir=tmp_path / "cache")
-    assert (tables.calls, foot.calls) == (1, 1)               # once for the three seeds
-    seed = 2
-    single_case = case.updated({"irregularity.seed": seed})
-    single = with_receivers(metrovib.simulate(single_case), case.ground, build_model(single_case).track)
-    assert (tables.calls, foot.calls) == (2, 2)               # no cache: computed afresh
-    member = members[SEEDS.index(seed)]
+    with pytest.MonkeyPatch.context() as mp:
+        tables, foot = _Counter(td.map_frequencies), _Counter(prop.track_foot_stiffness)
+        mp.setattr(td, "map_frequencies", tables)
+        mp.setattr(prop, "track_foot_stiffness", foot)
+        members = ensemble_receivers(case, metrovib.simulate_ensemble(case, SEEDS), cache_dir=cache)
+        counts = [(tables.calls, foot.calls)]
+        single_case = case.updated({"irregularity.seed": 2})
+        single = with_receivers(metrovib.simulate(single_case), case.ground, build_model(single_case).track)
+        counts.append((tables.calls, foot.calls))
+    return dict(case=case, members=members, single=single, counts=counts, cache=cache)
+
+
+def test_ensemble_members_carry_their_receivers_equal_to_single_runs(runs):
+    assert runs["counts"] == [(1, 1), (2, 2)]         # once for the three seeds; the single run afresh
+    member, single = runs["members"][SEEDS.index(2)], runs["single"]
     assert set(member.series) == set(single.series) and "floor_vdb" in member.series
     for name, value in single.series.items():
         assert np.array_equal(member[name], value), name        # bit for bit
+    members = runs["members"]
     assert not np.array_equal(members[0]["receiver_velocity"], members[1]["receiver_velocity"])
     assert member.attrs["propagation_building_sources"].startswith("detailed: FTA 2018 detailed assessment")
 
-    # the command: one file per seed with its receivers, the tables from the cache the API wrote
-    (tmp_path / "case.toml").write_text(case.to_toml())
+
+def test_run_seeds_writes_the_receivers_into_every_seed_file(runs, tmp_path, monkeypatch):
+    """One file per seed with its receivers; the tables come from the cache the API wrote."""
+    import metrovib.ground.timedomain as td
+    from metrovib.cli.common import console
+
+    monkeypatch.setattr(console, "width", 160)
+    tables = _Counter(td.map_frequencies)
+    monkeypatch.setattr(td, "map_frequencies", tables)
+    (tmp_path / "case.toml").write_text(runs["case"].to_toml())
     out = CliRunner().invoke(app, ["run", str(tmp_path / "case.toml"), "-o", str(tmp_path / "ens.nc"), "-q",
-                                   "--seeds", "2-3", "--cache", str(tmp_path / "cache"), "--no-csv"])
+                                   "--seeds", "2-3", "--cache", str(runs["cache"]), "--no-csv"])
     assert out.exit_code == 0, out.output
-    assert (tables.calls, foot.calls) == (2, 2)
+    assert tables.calls == 0
     assert "receiver above: floor FTA level (VdB)" in out.output
     ds = open_result(tmp_path / "ens_seed2.nc")
     for name in ("receiver_velocity", "floor_vdb", "floor_fta_vdb", "floor_vlz_db", "invert_force_per_metre"):
-        np.testing.assert_array_equal(ds[name].values, single[name])
+        np.testing.assert_array_equal(ds[name].values, runs["single"][name])
     assert list(ds["receiver_building_method"].values) == ["detailed"]
+    assert "floor_vdb" in open_result(tmp_path / "ens_seed3.nc")
+
+
+def test_sweeps_carry_the_receiver_levels_in_their_summary(runs, tmp_path, monkeypatch):
+    import pandas as pd
+
+    from metrovib import sweep as ms
+    from metrovib.assess.metrics import metric_units
+
+    monkeypatch.setenv("METROVIB_CACHE", str(runs["cache"]))
+    (tmp_path / "case.toml").write_text(runs["case"].to_toml())
+    (tmp_path / "sweep.toml").write_text('base = "case.toml"\n[axes]\n"irregularity.seed" = [1, 2]\n')
+    ms.run_sweep(ms.load_sweep(tmp_path / "sweep.toml"), tmp_path / "out", ms.SerialBackend())
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    for seed, row in zip((1, 2), summary.to_dict("records")):
+        member = runs["members"][SEEDS.index(seed)]
+        assert row["receiver_above_floor_fta_vdb"] == float(member["floor_fta_vdb"][0])
+        assert row["receiver_above_floor_vdb_max"] == float(member["floor_vdb_max"][0])
+        assert row["receiver_above_fta_vdb"] == float(member["receiver_fta_vdb"][0])
+        assert row["receiver_above_floor_vlz_db"] == float(member["floor_vlz_db"][0])
+    assert metric_units("receiver_above_floor_vdb_max") == ("VdB", "highest one-third-octave floor level "
+                                                                   "(floor_vdb_max)")
+    assert metric_units("receiver_a_b_floor_fta_vdb_mean")[0] == "VdB"

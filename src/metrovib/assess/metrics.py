@@ -48,7 +48,12 @@ METRIC_DOCS = {
     "probe{i}_vlz_max_db": ("dB", "VLz,max re 1e-6 m/s^2 (GB 10071, 1 s linear); NaN if the record "
                                   "is shorter than 4.33 s (the 1 Hz band; see probe{i}_vlz_db)"),
     "probe{i}_fta_vdb": ("VdB", "FTA max velocity level re 1e-6 in/s (1 s); NaN if shorter than 1 s"),
+    "receiver_{name}_fta_vdb": ("VdB", "FTA level of the free field at the receiver (receiver_fta_vdb)"),
+    "receiver_{name}_floor_fta_vdb": ("VdB", "FTA level on the floor of the receiver's building (floor_fta_vdb)"),
+    "receiver_{name}_floor_vdb_max": ("VdB", "highest one-third-octave floor level (floor_vdb_max)"),
+    "receiver_{name}_floor_vlz_db": ("dB", "GB 10070 VLz re 1e-6 m/s^2 on the floor, whole record (floor_vlz_db)"),
 }
+_RECEIVER_METRICS = ("fta_vdb", "floor_fta_vdb", "floor_vdb_max", "floor_vlz_db")
 
 
 def case_metrics(result, contact_percentiles: Sequence[float] = CONTACT_PERCENTILES) -> dict:
@@ -74,7 +79,20 @@ def case_metrics(result, contact_percentiles: Sequence[float] = CONTACT_PERCENTI
     m["liftoff_fraction"] = float(c.get("liftoff_fraction", np.mean(p <= 0) if p.size else np.nan))
     m["n_steps"] = float(c.get("n_steps", len(result.time) - 1))
     m.update(_probe_metrics(result))
+    m.update(_receiver_metrics(result))
     return m
+
+
+def _receiver_metrics(result) -> dict:
+    """Levels of each receiver of a run with receivers (:mod:`metrovib.propagation`), else none."""
+    if "floor_fta_vdb" not in result.series:
+        return {}
+    out = {}
+    for i, name in enumerate(result.coords["receiver"]):
+        for k in _RECEIVER_METRICS:
+            var = "receiver_fta_vdb" if k == "fta_vdb" else k
+            out[f"receiver_{name}_{k}"] = float(result[var][i])
+    return out
 
 
 def _probe_metrics(result) -> dict:
@@ -127,6 +145,8 @@ def metric_units(name: str) -> tuple:
     """(units, long name) of a metric column, or of a statistic ``{metric}_{mean|std|...}``."""
     pattern = re.sub(r"probe(\d+)_", "probe{i}_", name)
     pattern = re.sub(r"^contact_force_p[\d.]+$", "contact_force_p{q}", pattern)
+    pattern = re.sub(r"^receiver_.+?_(floor_fta_vdb|floor_vdb_max|floor_vlz_db|fta_vdb)$", r"receiver_{name}_\1",
+                     pattern)
     if pattern in METRIC_DOCS:
         return METRIC_DOCS[pattern]
     base, _, stat = name.rpartition("_")

@@ -133,7 +133,11 @@ def run_task(task: Task) -> dict:
     """
     from ..simulate import simulate
 
-    return _record(task, lambda: simulate(_case(task)), ensemble_size=1)
+    def run():
+        case = _case(task)
+        return _with_receivers(case, [simulate(case)])[0]
+
+    return _record(task, run, ensemble_size=1)
 
 
 def run_unit(unit) -> list:
@@ -162,10 +166,22 @@ def _run_ensemble(unit: Unit) -> list:
     groups = {group_key(c) for c in cases}
     if len(groups) != 1 or None in groups:
         raise ValueError("the cases of an ensemble must differ only in irregularity.seed")
-    results = simulate_ensemble(cases[0], [c.irregularity.seed for c in cases])
+    results = _with_receivers(cases[0], simulate_ensemble(cases[0], [c.irregularity.seed for c in cases]))
     share = (time.perf_counter() - t0) / len(cases)
     return [_record(t, lambda r=r: r, ensemble_size=len(cases), extra_wall=share)
             for t, r in zip(unit.tasks, results) if t.key in unit.todo]
+
+
+def _with_receivers(case: Case, results: list) -> list:
+    """The results with their receivers when the case has ``[tunnel]`` and ``[soil]``, as ``metrovib
+    run`` computes them (:func:`metrovib.ensemble.ensemble_receivers`; transfer functions from the
+    disk cache :func:`metrovib.propagation.default_cache_dir`, shared by an ensemble's seeds)."""
+    if case.ground is None:
+        return results
+    from ..ensemble import ensemble_receivers
+    from ..propagation import default_cache_dir
+
+    return ensemble_receivers(case, results, cache_dir=default_cache_dir())
 
 
 def _record(task: Task, get_result: Callable, ensemble_size: int, extra_wall: float = 0.0) -> dict:
