@@ -1,4 +1,5 @@
-"""Building adjustments of the FTA method: from the free-field velocity to the floor of a building.
+"""Building adjustments of the FTA method: from the free-field velocity to the floor of a building
+(and :func:`velocity_levels`, dB re 1 m/s to VdB and dB re 1e-8 m/s).
 
 Two methods, chosen per receiver (``building_method``):
 
@@ -36,7 +37,7 @@ from ..errors import CaseError
 
 __all__ = ["BUILDINGS", "BUILDING_METHODS", "DETAILED_COUPLING_LOSS", "DETAILED_FLOOR_AMPLIFICATION",
            "DETAILED_BANDS", "FLOOR_RESONANCE", "SOURCES", "BuildingAdjustment", "building_adjustment",
-           "band_values"]
+           "band_values", "velocity_levels", "V_REF_VDB", "V_REF_SI"]
 
 #: general method: coupling to the building foundation [dB] (module docstring)
 BUILDINGS = {
@@ -68,6 +69,9 @@ DETAILED_COUPLING_LOSS = {
 DETAILED_FLOOR_AMPLIFICATION = (10, 10, 10, 10, 10, 10, 10, 11, 11, 11, 10, 9, 9, 0, 0, 0, 0, 0, 0)
 
 BUILDING_METHODS = ("general", "detailed")
+
+V_REF_VDB = 25.4e-9      # 1 micro-inch/s in m/s (FTA VdB reference)
+V_REF_SI = 1e-8          # m/s (ISO 1683 reference of vibration velocity)
 
 #: method -> where its values come from (written to the result attributes and the report)
 SOURCES = {
@@ -102,6 +106,23 @@ def band_values(table, freqs):
     t = np.asarray(table, dtype=float)
     k = np.round(10 * np.log10(np.asarray(freqs, dtype=float))).astype(int) - _K0
     return t[np.clip(k, 0, t.size - 1)]
+
+
+def velocity_levels(level_re_1ms):
+    """Velocity level in dB re 1 m/s to (VdB re 1 micro-inch/s, dB re 1e-8 m/s).
+
+    Parameters
+    ----------
+    level_re_1ms : array_like
+        Velocity level(s) [dB re 1 m/s].
+
+    Returns
+    -------
+    vdb, level_si : ndarray
+        The same levels [VdB re 1 micro-inch/s] and [dB re 1e-8 m/s].
+    """
+    L = np.asarray(level_re_1ms, dtype=float)
+    return L - 20 * np.log10(V_REF_VDB), L - 20 * np.log10(V_REF_SI)
 
 
 def _floor_attenuation(floors):
@@ -149,8 +170,6 @@ class BuildingAdjustment:
         -------
         (VdB re 1 micro-inch/s, dB re 1e-8 m/s), each shape (n_bands,).
         """
-        from .fta import velocity_levels
-
         v = np.asarray(ground_velocity_rms, dtype=float)
         with np.errstate(divide="ignore"):
             L = 20 * np.log10(v) + self.total

@@ -21,18 +21,14 @@ from scipy.fft import rfft, rfftfreq
 
 from ..errors import CaseError
 from . import cache
-from .buildings import (BUILDING_METHODS, BUILDINGS, FLOOR_RESONANCE, BuildingAdjustment,  # noqa: F401
-                        building_adjustment)
+from .buildings import (BUILDING_METHODS, BUILDINGS, FLOOR_RESONANCE, V_REF_SI, V_REF_VDB,  # noqa: F401
+                        BuildingAdjustment, building_adjustment, velocity_levels)
 from .receivers import group_receivers
 from .transfer import _check_tol, map_frequencies, resolve, table_task
 
 __all__ = ["third_octave_bands", "band_lines", "line_transfer_mobility", "force_density",
            "velocity_levels", "BUILDINGS", "BUILDING_METHODS", "BuildingAdjustment", "building_adjustment",
            "V_REF_VDB", "V_REF_SI"]
-
-V_REF_VDB = 25.4e-9      # 1 micro-inch/s in m/s (FTA VdB reference)
-V_REF_SI = 1e-8          # m/s (ISO 1683 reference of vibration velocity)
-
 
 def third_octave_bands(fmin=4.0, fmax=250.0):
     """Exact base-10 one-third-octave centres 10^(k/10) Hz (IEC 61260-1), nominal fmin to fmax.
@@ -180,20 +176,3 @@ def force_density(force, dt, length, bands):
     fd2 = band_ms.sum(axis=1) / float(length)
     with np.errstate(divide="ignore"):
         return 10 * np.log10(fd2)
-
-
-def velocity_levels(level_re_1ms):
-    """Velocity level in dB re 1 m/s to (VdB re 1 micro-inch/s, dB re 1e-8 m/s).
-
-    Parameters
-    ----------
-    level_re_1ms : array_like
-        Velocity level(s) [dB re 1 m/s].
-
-    Returns
-    -------
-    vdb, level_si : ndarray
-        The same levels [VdB re 1 micro-inch/s] and [dB re 1e-8 m/s].
-    """
-    L = np.asarray(level_re_1ms, dtype=float)
-    return L - 20 * np.log10(V_REF_VDB), L - 20 * np.log10(V_REF_SI)
