@@ -118,3 +118,18 @@ def test_sweeps_carry_the_receiver_levels_in_their_summary(runs, tmp_path, monke
     assert metric_units("receiver_above_floor_vdb_max") == ("VdB", "highest one-third-octave floor level "
                                                                    "(floor_vdb_max)")
     assert metric_units("receiver_a_b_floor_fta_vdb_mean")[0] == "VdB"
+
+
+def test_the_in_memory_cache_lives_for_its_block_and_hands_out_copies(tmp_path):
+    from metrovib.ground import cache
+
+    key = cache.cache_key("table", x=np.arange(3.0))
+    with cache.in_memory():
+        assert cache.load(None, "table", key) is None
+        cache.save(None, "table", key, H=np.array([1.0, 2.0]))
+        got = cache.load(None, "table", key)
+        got["H"][0] = 99.0                                       # the caller's change stays its own
+        with cache.in_memory():                                  # nested: the same store
+            np.testing.assert_array_equal(cache.load(None, "table", key)["H"], [1.0, 2.0])
+        assert list(tmp_path.iterdir()) == []                    # nothing on disk without a folder
+    assert cache.load(None, "table", key) is None                # gone after the block
