@@ -220,7 +220,7 @@ def test_a_done_sweep_is_skipped_and_keep_histories_fills_in(serial_small, tmp_p
     assert rep.n_run == 0 and rep.n_skipped == 8
     assert {p: p.stat().st_mtime_ns for p in (out / "cases").iterdir()} == before
     small = ms.sweep_from_dict({"base": BASE, "set": {"run.x_end": 5.5}, "axes": {"irregularity.seed": [1, 2]}})
-    ms.run_sweep(small, out, ms.SerialBackend())
+    ms.run_sweep(small, out, ms.SerialBackend(), accept_changes=True)         # another sweep, same folder
     rep = ms.run_sweep(small, out, ms.SerialBackend(), keep_histories=True)  # no histories yet: re-run
     assert rep.n_run == 2
     key = small.cases[1].key

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-__all__ = ["CaseError", "SimulationError"]
+import errno
+
+__all__ = ["CaseError", "SimulationError", "OutputError", "ResultFormatError"]
 
 
 class CaseError(ValueError):
@@ -26,3 +28,48 @@ class CaseError(ValueError):
 
 class SimulationError(RuntimeError):
     """A run could not be completed (non-finite state, contact solver failure, ...)."""
+
+
+class OutputError(OSError):
+    """An output file could not be written (nothing partial is left behind).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file that was to be written.
+    reason : str
+        Why not (the operating system's reason and a hint).
+    code : int, optional
+        The ``errno`` of the failure, if any.
+
+    Attributes
+    ----------
+    bad_path : bool
+        True when the path itself is unusable (no permission, read-only file system, a part of it
+        is a file, the folder cannot be created): the command line exits with status 2 for these,
+        1 for other I/O failures (disk full, file size limit, device errors).
+    """
+
+    BAD_PATH_ERRNOS = frozenset({errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOTDIR, errno.EISDIR,
+                                 errno.ENOENT, errno.ENAMETOOLONG, errno.ELOOP})
+
+    def __init__(self, path, reason: str, code: int | None = None):
+        super().__init__(code, f"cannot write {path}: {reason}")
+        self.path = str(path)
+        self.reason = reason
+
+    def __str__(self) -> str:
+        return self.strerror
+
+    @property
+    def bad_path(self) -> bool:
+        return self.errno in self.BAD_PATH_ERRNOS
+
+    @property
+    def exit_code(self) -> int:
+        """The command line's exit status for this failure: 2 bad path, 1 I/O failure."""
+        return 2 if self.bad_path else 1
+
+
+class ResultFormatError(CaseError):
+    """A result file has a format this metrovib cannot read (written by a newer metrovib)."""

@@ -473,6 +473,7 @@ def propagate_dataset(ds, ground: GroundSpec, *, workers=1, cache_dir=None, base
     series = {"blocked_invert_force_per_metre": ds["blocked_invert_force_per_metre"].values}
     new, coords, attrs = propagate(series, ds["time"].values, track, ground, workers=workers,
                                    cache_dir=cache_dir)
+    from .result_format import FORMAT_ATTRIBUTE, RESULT_FORMAT_VERSION
     from .results import COORDS, VARIABLES
 
     cds = {"time": ds["time"], "x_node": ("x_node", track.x_nodes, {"units": "m", "long_name": COORDS["x_node"][1]})}
@@ -484,6 +485,7 @@ def propagate_dataset(ds, ground: GroundSpec, *, workers=1, cache_dir=None, base
     out.attrs["case"] = ds.attrs.get("case", "")
     out.attrs["ground"] = tomli_w.dumps(ground.to_dict())
     out.attrs["name"] = ds.attrs.get("name", "")
+    out.attrs[FORMAT_ATTRIBUTE] = RESULT_FORMAT_VERSION
     return out
 
 

@@ -7,9 +7,6 @@ result file is either complete or absent.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +14,8 @@ import numpy as np
 
 from .observers import OBSERVER_VARIABLES
 from .receivers import RECEIVER_VARIABLES
+from .result_format import FORMAT_ATTRIBUTE, RESULT_FORMAT_VERSION, check_result_format
+from .safeio import atomic_write
 
 __all__ = ["Result", "open_result", "atomic_write"]
 
@@ -118,7 +117,8 @@ class Result:
                                {"units": "1", "long_name": "track layer of the probe"})
         data["probe_x"] = ("probe", np.asarray(self.probe_x, dtype=float),
                            {"units": "m", "long_name": "position of the probe"})
-        attrs = {"metrovib_version": __version__, "case": self.case_toml, "name": self.name}
+        attrs = {"metrovib_version": __version__, FORMAT_ATTRIBUTE: RESULT_FORMAT_VERSION,
+                 "case": self.case_toml, "name": self.name}
         attrs.update({f"counter_{k}": v for k, v in self.counters.items()})
         attrs.update(self.attrs)
         return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -166,53 +166,6 @@ class Result:
         return path
 
 
-def atomic_write(path: Path, write) -> None:
-    """Call ``write(tmp_path)``, make it durable, then rename it to ``path``.
-
-    The temporary file lives in the target folder (so the rename is atomic) and is created with
-    mode 0666 filtered by the process umask (the kernel applies it; the umask is never changed,
-    so this is safe with threads). After ``write`` the file and, after the rename, the folder are
-    fsynced, so a crash leaves either the old file or the complete new one. On any failure
-    (including KeyboardInterrupt) the temporary file is removed and the exception re-raised.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex[:12]}.part"
-    fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
-    os.close(fd)
-    try:
-        write(str(tmp))
-        _fsync(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(tmp)
-        raise
-    _fsync_dir(path.parent)
-
-
-def _fsync(path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _fsync_dir(folder) -> None:
-    """fsync a folder so a rename in it is durable (a no-op where folders cannot be opened)."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def open_result(path):
     """Open a result file written by :meth:`Result.save` as an :class:`xarray.Dataset`.
 
@@ -226,8 +179,15 @@ def open_result(path):
     -------
     xarray.Dataset
         The whole file loaded into memory (the file is closed on return).
+
+    Raises
+    ------
+    metrovib.errors.ResultFormatError
+        The file was written in a newer result format (``metrovib_format_version``) than this
+        metrovib reads; a file without the attribute is format 1.
     """
     import xarray as xr
 
     with xr.open_dataset(path, engine="netcdf4") as ds:
+        check_result_format(ds.attrs, path)
         return ds.load()

@@ -8,7 +8,8 @@ Typer command functions; the main app (:mod:`metrovib.cli`) registers them::
     app.command()(cli_assess.report)
     app.command()(cli_assess.spectra)
 
-Exit status as for the other commands: 0 success, 2 bad input.
+Exit status as for the other commands (:mod:`metrovib.cli.common`): 0 success, 1 output not
+written (I/O failure), 2 bad input or an unusable output path, 130 interrupted.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ import typer
 from rich.table import Table
 
 from .. import roughness  # noqa: F401  (registers the "roughness" irregularity model)
-from .common import console, err, fail
+from ..errors import CaseError
+from .common import console, err, fail, write_outputs
 
 __all__ = ["report", "spectra", "open_checked"]
 
@@ -34,6 +36,8 @@ def open_checked(result_file: Path):
         fail(f"{result_file}: result file does not exist", 2)
     try:
         ds = open_result(result_file)
+    except CaseError as exc:
+        fail(exc, 2)
     except (OSError, ValueError) as exc:
         fail(f"{result_file}: not a metrovib result file ({exc})", 2)
     missing = [k for k in ("time", "acceleration", "velocity", "displacement", "contact_force")
@@ -62,7 +66,7 @@ def report(result_file: Path = typer.Argument(
         ref = _run_case(reference) if reference.suffix.lower() == ".toml" else open_checked(reference)
     text = report_html(ds, source=result_file.name, base_dir=result_file.parent, reference=ref,
                        reference_source=reference.name if reference is not None else "")
-    atomic_write(output, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    write_outputs([lambda: atomic_write(output, lambda tmp: Path(tmp).write_text(text, encoding="utf-8")) or output])
     console.print(f"wrote {output} ({len(text) / 1e6:.2f} MB)")
 
 
@@ -112,7 +116,8 @@ def spectra(result_file: Path = typer.Argument(..., help="result file (.nc) writ
     _print_bands(probes, result_file.name)
     if output is not None:
         table = band_table(ds)
-        atomic_write(output, lambda tmp: table.to_csv(tmp, index=False, float_format="%.3f"))
+        write_outputs([lambda: atomic_write(output, lambda tmp: table.to_csv(tmp, index=False,
+                                                                            float_format="%.3f")) or output])
         console.print(f"wrote {output}")
 
 

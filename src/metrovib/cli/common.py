@@ -1,11 +1,21 @@
-"""What every command of the command line shares: the consoles and the way it fails."""
+"""What every command of the command line shares: the consoles, the way it fails, safe output.
+
+Exit status of every command: 0 success, 1 the run failed or an output file could not be written
+(disk full, file size limit, device error), 2 bad input (including an output path that cannot be
+used: a read-only or unwritable folder, a part of the path that is a file), 130 interrupted
+(Ctrl-C / SIGINT). On 1 (output), 2 (output) and 130 no partial or temporary file is left.
+"""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import typer
 from rich.console import Console
 
-__all__ = ["console", "err", "fail"]
+from ..errors import OutputError
+
+__all__ = ["console", "err", "fail", "interrupted", "check_output", "write_outputs"]
 
 console = Console()
 err = Console(stderr=True)
@@ -22,3 +32,40 @@ def fail(exc, code: int, what: str = "run failed"):
     for line in str(exc).splitlines():
         err.print(f"  {line}", markup=False, highlight=False)
     raise typer.Exit(code)
+
+
+def interrupted(note: str = "no output file was written"):
+    """Report a Ctrl-C (SIGINT) and exit with status 130."""
+    err.print(f"[bold yellow]metrovib: interrupted[/]: {note}", highlight=False)
+    raise typer.Exit(130)
+
+
+def check_output(*paths) -> None:
+    """Exit at once (status 2 or 1) if a file cannot be created at one of ``paths``."""
+    from ..safeio import check_output_folder
+
+    for p in paths:
+        try:
+            check_output_folder(p)
+        except OutputError as exc:
+            fail(exc, exc.exit_code, "cannot write the output")
+
+
+def write_outputs(writes) -> list:
+    """Call ``writes`` (each writes one file atomically and returns its path): all or none.
+
+    If one fails (:class:`~metrovib.errors.OutputError`) or Ctrl-C arrives, the files already
+    written by this call are removed and the command exits with the status of the failure (2 bad
+    path, 1 I/O failure) or 130.
+    """
+    done = []
+    try:
+        for w in writes:
+            done.append(Path(w()))
+    except (OutputError, KeyboardInterrupt) as exc:
+        for p in done:
+            p.unlink(missing_ok=True)
+        if isinstance(exc, KeyboardInterrupt):
+            interrupted("no output file was written" + (" (removed the ones already written)" if done else ""))
+        fail(exc, exc.exit_code, "cannot write the output")
+    return done

@@ -1,6 +1,8 @@
 """Command line: a thin layer over the public API (``metrovib --help``).
 
-Exit status: 0 success, 1 the run failed (non-finite state, solver failure), 2 bad input.
+Exit status: 0 success, 1 the run failed (non-finite state, solver failure) or an output file
+could not be written (disk full), 2 bad input (also an unusable output path), 130 interrupted;
+see :mod:`metrovib.cli.common`. An output file is complete or absent.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from rich.table import Table
 from ..config import load_case
 from ..errors import CaseError, SimulationError
 from ..params import ENGINE_NAMES
-from .common import console, err, fail
+from .common import check_output, console, err, fail, interrupted, write_outputs
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="metrovib: metro train-induced vibration, vehicle-track interaction in time.")
@@ -46,6 +48,7 @@ def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     from ..simulate import simulate
 
     case = _load(case_file)
+    check_output(output)
     if seeds is not None:
         return _run_seeds(case, case_file, output, seeds, csv, quiet)
     if output.suffix.lower() not in (".nc", ".csv"):
@@ -53,18 +56,22 @@ def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     if engine is not None and engine not in ENGINE_NAMES:
         fail(CaseError(f"--engine: {engine!r} is not known; allowed: {', '.join(ENGINE_NAMES)}"), 2)
     t0 = time.perf_counter()
-    with _progress(quiet) as bar:
-        task = bar.add_task(f"{case.name or case_file.stem}", total=None)
-        try:
-            result = simulate(case, engine=engine,
-                              progress=lambda done, total: bar.update(task, completed=done, total=total))
-        except SimulationError as exc:
-            fail(exc, 1)
-    if case.ground is not None:
-        result = _with_receivers(result, case, workers, cache_dir, no_cache)
-    written = [result.save(output)]
+    try:
+        with _progress(quiet) as bar:
+            task = bar.add_task(f"{case.name or case_file.stem}", total=None)
+            try:
+                result = simulate(case, engine=engine,
+                                  progress=lambda done, total: bar.update(task, completed=done, total=total))
+            except SimulationError as exc:
+                fail(exc, 1)
+        if case.ground is not None:
+            result = _with_receivers(result, case, workers, cache_dir, no_cache)
+    except KeyboardInterrupt:
+        interrupted()
+    writes = [lambda: result.save(output)]
     if csv and output.suffix.lower() == ".nc":
-        written.append(result.save(output.with_suffix(".csv")))
+        writes.append(lambda: result.save(output.with_suffix(".csv")))
+    written = write_outputs(writes)
     _summary(result, time.perf_counter() - t0, written)
 
 
@@ -103,6 +110,7 @@ def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of
         fail(CaseError(f"--output: {output.name!r} must end in .nc"), 2)
     if not result_file.is_file():
         fail(CaseError(f"{result_file}: result file does not exist"), 2)
+    check_output(output)
     try:
         ground = load_ground(ground_file)
         ds = open_result(result_file)
@@ -122,7 +130,10 @@ def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of
                                     cache_dir=None if no_cache else (cache_dir or default_cache_dir()))
     except CaseError as exc:
         fail(f"--{exc}" if str(exc).startswith("dask:") else exc, 2)
-    atomic_write(output, lambda tmp: out.to_netcdf(tmp, engine="netcdf4", format="NETCDF4"))
+    except KeyboardInterrupt:
+        interrupted()
+    write_outputs([lambda: atomic_write(output, lambda tmp: out.to_netcdf(tmp, engine="netcdf4",
+                                                                         format="NETCDF4")) or output])
     tab = Table(title=f"metrovib propagate: {ds.attrs.get('name', '')}", header_style="bold")
     tab.add_column("receiver")
     for c in ("x, y, z [m]", "building", "max band floor level"):
@@ -156,12 +167,15 @@ def _run_seeds(case, case_file, output, seeds_text, csv, quiet):
         fail(exc, 2)
     except SimulationError as exc:
         fail(exc, 1)
-    written = []
+    except KeyboardInterrupt:
+        interrupted()
+    writes = []
     for s, res in zip(seeds, results):
         path = output.with_name(f"{output.stem}_seed{s}{output.suffix}")
-        written.append(res.save(path))
+        writes.append(lambda res=res, path=path: res.save(path))
         if csv and output.suffix.lower() == ".nc":
-            written.append(res.save(path.with_suffix(".csv")))
+            writes.append(lambda res=res, path=path: res.save(path.with_suffix(".csv")))
+    written = write_outputs(writes)
     tab = Table(title=f"metrovib ensemble: {case.name} over {len(seeds)} seeds", header_style="bold")
     for col in ("quantity", "mean", "std", "min", "max"):
         tab.add_column(col, justify="right" if col != "quantity" else "left")
@@ -318,6 +332,8 @@ def plot(result_file: Path = typer.Argument(..., help="result file (.nc)"),
         fail(CaseError(f"{result_file}: result file does not exist"), 2)
     try:
         ds = open_result(result_file)
+    except CaseError as exc:
+        fail(exc, 2)
     except (OSError, ValueError) as exc:
         fail(CaseError(f"{result_file}: not a metrovib result file ({exc})"), 2)
     for f in plot_result(ds, output):

@@ -2,8 +2,10 @@
 
 The two functions are typer commands, registered by :mod:`metrovib.cli`; ``python -m
 metrovib.cli_sweep`` runs them on their own. Exit status of ``sweep``: 0 every case succeeded,
-1 some cases failed (each recorded with its error), 2 bad input, 130 interrupted (finished cases
-are kept; re-run the same command to go on).
+1 some cases failed (each recorded with its error) or a file of the sweep folder could not be
+written, 2 bad input (also a sweep folder that holds another sweep, unless ``--accept-changes``,
+or that cannot be written), 130 interrupted (finished cases are kept; re-run the same command to
+go on).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, 
 from rich.table import Table
 
 from .common import console, err, fail
-from ..errors import CaseError
+from ..errors import CaseError, OutputError
 
 __all__ = ["sweep", "sweep_plot", "app"]
 
@@ -36,10 +38,15 @@ def sweep(sweep_file: Path = typer.Argument(..., help="sweep file (TOML)"),
           ensemble: Optional[int] = typer.Option(
               None, "--ensemble", help="seeds of one case run together as an ensemble, at most N "
                                        "(default: [execution] ensemble_size, 16; 1: no ensembles)"),
+          accept_changes: bool = typer.Option(
+              False, "--accept-changes", help="resume in a folder written by another sweep file or metrovib "
+                                              "version (kept: the finished cases whose resolved case is unchanged)"),
           dry_run: bool = typer.Option(False, "--dry-run", help="validate and count, run nothing"),
           quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress bar")):
     """Run a parameter study: every case of SWEEP_FILE, each committed as it finishes."""
-    from ..sweep import Store, default_workers, load_sweep, make_backend, pending_cases, run_sweep
+    import dataclasses
+
+    from ..sweep import Store, check_resume, default_workers, load_sweep, make_backend, pending_cases, run_sweep
 
     if workers is not None and workers < 1:
         fail(f"--workers: must be >= 1 (got {workers})", 2, "sweep failed")
@@ -49,6 +56,13 @@ def sweep(sweep_file: Path = typer.Argument(..., help="sweep file (TOML)"),
         sw = load_sweep(sweep_file)
     except CaseError as exc:
         fail(exc, 2, "sweep failed")
+    try:
+        resumed = sw if ensemble is None else dataclasses.replace(sw, ensemble_size=ensemble)
+        changes = check_resume(Store(output), resumed, accept_changes)
+    except CaseError as exc:
+        fail(exc, 2, "sweep failed")
+    for c in changes:
+        err.print(f"[yellow]accepted change[/]: {c}", highlight=False)
     todo = pending_cases(sw, Store(output), keep_histories, retry_failed)
     n_work = workers or default_workers()
     where = f"dask {dask}" if dask else ("this process" if n_work == 1 else f"{n_work} processes")
@@ -68,9 +82,12 @@ def sweep(sweep_file: Path = typer.Argument(..., help="sweep file (TOML)"),
             bar.update(task, completed=done, failed=f"[red]{failed} failed[/]" if failed else "")
         try:
             report = run_sweep(sw, output, make_backend(workers, dask), keep_histories=keep_histories,
-                               retry_failed=retry_failed, ensemble_size=ensemble, progress=progress)
+                               retry_failed=retry_failed, ensemble_size=ensemble, progress=progress,
+                               accept_changes=accept_changes)
         except CaseError as exc:
             fail(exc, 2, "sweep failed")
+        except OutputError as exc:
+            fail(exc, exc.exit_code, "sweep failed")
         except KeyboardInterrupt:
             err.print(f"[bold yellow]interrupted[/]: finished cases are kept in {output}; "
                       "run the same command again to go on")

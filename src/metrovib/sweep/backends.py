@@ -4,8 +4,10 @@ A backend takes :class:`~metrovib.sweep_work.Unit` objects (a bare :class:`~metr
 is taken as a unit of one), runs each with :func:`~metrovib.sweep_work.run_unit` somewhere, and
 calls ``on_record(task, record)`` in the coordinating process for every record that comes back,
 in completion order. Backends never write files and never decide what is computed: the results
-are the same whatever backend and worker count run them. A unit whose worker dies is retried
-(process pool) or recorded as failed (``WorkerLost``).
+are the same whatever backend and worker count run them. A unit whose worker process dies
+(killed, out of memory, a crash in compiled code) is retried, up to :data:`MAX_ATTEMPTS` attempts
+in all (the ``max_attempts`` of the process pool and Dask backends), then recorded as failed
+(``WorkerLost``) while the other units go on.
 """
 
 from __future__ import annotations
@@ -20,7 +22,10 @@ from ..errors import CaseError
 from .work import Task, as_unit, lost_records, run_unit
 
 __all__ = ["SerialBackend", "ProcessBackend", "DaskBackend", "make_backend", "default_workers",
-           "OnRecord"]
+           "OnRecord", "MAX_ATTEMPTS"]
+
+#: attempts of a unit whose worker process dies before it is recorded as failed (``WorkerLost``)
+MAX_ATTEMPTS = 3
 
 #: ``on_record(task, record)``, called in the coordinating process for each record
 OnRecord = Callable[[Task, dict], None]
@@ -56,7 +61,7 @@ class ProcessBackend:
 
     name = "processes"
 
-    def __init__(self, workers: int, max_attempts: int = 3, fn: Callable = run_unit):
+    def __init__(self, workers: int, max_attempts: int = MAX_ATTEMPTS, fn: Callable = run_unit):
         self.workers = int(workers)
         self.max_attempts = max_attempts
         self.fn = fn
@@ -118,27 +123,36 @@ class DaskBackend:
     :class:`distributed.Client` (left open).
 
     Units are submitted in a window of twice the cluster's threads (re-read as workers join, so
-    adaptive clusters fill up). A unit whose worker dies repeatedly (``KilledWorker``) or whose
-    result cannot be fetched is recorded as failed.
+    adaptive clusters fill up). A unit whose worker dies (``KilledWorker``) is submitted again, up
+    to ``max_attempts`` attempts in all, then recorded as failed (``WorkerLost``); a unit whose
+    result cannot be fetched is recorded as failed at once. The local cluster's scheduler is
+    started with ``allowed-failures`` 0 and ``worker-saturation`` 1.0, so every worker death is
+    one attempt of the one unit that was running there; an external scheduler applies its own
+    ``distributed.scheduler.allowed-failures`` (default 3) within each attempt.
     """
 
     name = "dask"
 
-    def __init__(self, address, workers: int | None = None, fn: Callable = run_unit):
+    def __init__(self, address, workers: int | None = None, fn: Callable = run_unit,
+                 max_attempts: int = MAX_ATTEMPTS):
         self.address = address
         self.workers = workers
         self.fn = fn
+        self.max_attempts = max_attempts
 
     def connect(self, stack: contextlib.ExitStack):
         """A :class:`distributed.Client` of this backend, closed with ``stack``."""
+        import dask
         from distributed import Client, LocalCluster
 
         if not isinstance(self.address, str):  # a distributed.Client given by the caller
             return self.address
         if self.address == "local":
-            cluster = stack.enter_context(LocalCluster(
-                n_workers=self.workers or default_workers(), threads_per_worker=1, processes=True,
-                dashboard_address=None))
+            with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                                  "distributed.scheduler.worker-saturation": 1.0}):
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=self.workers or default_workers(), threads_per_worker=1, processes=True,
+                    dashboard_address=None))
             return stack.enter_context(Client(cluster))
         try:
             return stack.enter_context(Client(self.address, timeout="30s"))
@@ -148,27 +162,40 @@ class DaskBackend:
                             "or 'local'") from None
 
     def run(self, units, on_record: OnRecord) -> None:
-        from distributed import as_completed
+        from distributed import KilledWorker, as_completed
 
         queue = deque(as_unit(u) for u in units)
+        attempts: dict = {}
         with contextlib.ExitStack() as stack:
             client = self.connect(stack)
             futures = as_completed()
             pending: dict = {}
 
+            def submit(u):
+                n = attempts.get(u.key, 0)
+                fut = client.submit(self.fn, u, key=f"metrovib-{u.key}" + (f"-attempt{n + 1}" if n else ""),
+                                    pure=False)
+                pending[fut.key] = u
+                futures.add(fut)
+
             def fill():
                 window = max(8, 2 * sum(client.nthreads().values()))
                 while queue and len(pending) < window:
-                    u = queue.popleft()
-                    fut = client.submit(self.fn, u, key=f"metrovib-{u.key}", pure=False)
-                    pending[fut.key] = u
-                    futures.add(fut)
+                    submit(queue.popleft())
             fill()
             for fut in futures:
                 u = pending.pop(fut.key)
                 try:
                     out = fut.result()
-                except Exception as exc:  # noqa: BLE001  (KilledWorker, lost data, ...)
+                except KilledWorker as exc:
+                    fut.release()
+                    attempts[u.key] = attempts.get(u.key, 0) + 1
+                    if attempts[u.key] < self.max_attempts:
+                        submit(u)
+                        continue
+                    out = lost_records(u, f"the Dask worker running this case died {attempts[u.key]} times "
+                                          f"(killed, out of memory or crashed; KilledWorker: {exc})")
+                except Exception as exc:  # noqa: BLE001  (lost data, a result that cannot be unpickled, ...)
                     out = lost_records(u, f"{type(exc).__name__}: {exc}")
                 fut.release()
                 deliver(u, out, on_record)
@@ -183,9 +210,9 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def make_backend(workers: int | None = None, dask: str | None = None):
+def make_backend(workers: int | None = None, dask: str | None = None, max_attempts: int = MAX_ATTEMPTS):
     """The backend for ``--workers N`` / ``--dask ADDRESS|local`` (``workers=1``: serial)."""
     if dask:
-        return DaskBackend(dask, workers)
+        return DaskBackend(dask, workers, max_attempts=max_attempts)
     n = workers or default_workers()
-    return SerialBackend() if n == 1 else ProcessBackend(n)
+    return SerialBackend() if n == 1 else ProcessBackend(n, max_attempts=max_attempts)

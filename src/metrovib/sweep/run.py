@@ -23,9 +23,10 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 from ..errors import CaseError
-from .backends import DaskBackend, ProcessBackend, SerialBackend, default_workers, make_backend
+from .backends import MAX_ATTEMPTS, DaskBackend, ProcessBackend, SerialBackend, default_workers, make_backend
 from .spec import DEFAULT_ENSEMBLE_SIZE, Sweep, SweepCase, load_sweep, sweep_from_dict
 from ..config import case_key
+from .resume import check_resume, sweep_record
 from .store import STORE_FORMAT, Store, write_json
 from .tables import rebuild_summary
 from .work import Task, Unit, failure_fields, group_key, plan_units, run_task, run_unit
@@ -34,7 +35,7 @@ __all__ = ["Sweep", "SweepCase", "SweepReport", "Task", "Unit", "Store", "load_s
            "sweep_from_dict", "case_key", "group_key", "plan_units", "run_task", "run_unit",
            "run_sweep", "SerialBackend", "ProcessBackend", "DaskBackend", "make_backend",
            "default_workers", "pending_cases", "rebuild_summary", "write_json", "failure_fields",
-           "STORE_FORMAT", "DEFAULT_ENSEMBLE_SIZE"]
+           "STORE_FORMAT", "DEFAULT_ENSEMBLE_SIZE", "check_resume", "MAX_ATTEMPTS"]
 
 log = logging.getLogger(__name__)
 
@@ -73,7 +74,8 @@ def pending_cases(sweep: Sweep, store: Store, keep_histories=False, retry_failed
 
 def run_sweep(sweep: Sweep, out_dir, backend=None, *, keep_histories: bool = False,
               retry_failed: bool = True, ensemble_size: int | None = None,
-              progress: Callable[[int, int, int], None] | None = None) -> SweepReport:
+              progress: Callable[[int, int, int], None] | None = None,
+              accept_changes: bool = False) -> SweepReport:
     """Run the cases of ``sweep`` not yet in ``out_dir``, committing each as it finishes.
 
     Parameters
@@ -92,12 +94,21 @@ def run_sweep(sweep: Sweep, out_dir, backend=None, *, keep_histories: bool = Fal
         Keep it when resuming: a chunk's members are bit-identical only with the same chunks.
     progress : callable, optional
         ``progress(done, total, failed)`` after every committed case (and once at the start).
+    accept_changes : bool
+        Resume in a folder whose ``sweep.json`` differs from ``sweep`` (an edited sweep, another
+        metrovib version; :func:`~metrovib.sweep.resume.check_resume`); default: refuse.
 
     Returns
     -------
     SweepReport
         The summary files are rebuilt at the end, also when interrupted (KeyboardInterrupt is
         re-raised after that).
+
+    Raises
+    ------
+    CaseError
+        ``out_dir`` holds another sweep (or one of another metrovib version) and not
+        ``accept_changes``; or another sweep is running in it.
     """
     t0 = time.perf_counter()
     sweep = _with_ensemble_size(sweep, ensemble_size)
@@ -106,8 +117,9 @@ def run_sweep(sweep: Sweep, out_dir, backend=None, *, keep_histories: bool = Fal
     report = SweepReport(n_cases=len(sweep.cases), backend=backend.name,
                          ensemble_size=sweep.ensemble_size)
     with store.locked():
+        check_resume(store, sweep, accept_changes)
         store.clean_partial()
-        write_json(store.root / "sweep.json", sweep.to_dict())
+        write_json(store.root / "sweep.json", sweep_record(sweep))
         todo = pending_cases(sweep, store, keep_histories, retry_failed)
         report.n_skipped = len(sweep.cases) - len(todo)
         units = plan_units(sweep.cases, [c.key for c in todo], sweep.ensemble_size, keep_histories)

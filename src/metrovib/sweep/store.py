@@ -22,8 +22,8 @@ import os
 from pathlib import Path
 from typing import Mapping
 
-from ..errors import CaseError
-from ..results import atomic_write
+from ..errors import CaseError, OutputError
+from ..safeio import atomic_write
 
 __all__ = ["Store", "write_json", "STORE_FORMAT"]
 
@@ -50,13 +50,18 @@ class Store:
     @contextlib.contextmanager
     def locked(self):
         """Hold ``DIR/.lock`` (released by the OS even if the process is killed)."""
-        self.root.mkdir(parents=True, exist_ok=True)
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            fh = open(self.root / ".lock", "a+")
+        except OSError as exc:
+            raise OutputError(self.root, exc.strerror or str(exc), exc.errno) from None
         try:
             import fcntl
         except ImportError:  # pragma: no cover  (Windows: no lock)
-            yield
+            with fh:
+                yield
             return
-        with open(self.root / ".lock", "a+") as fh:
+        with fh:
             try:
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
