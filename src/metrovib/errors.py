@@ -61,6 +61,9 @@ class OutputError(OSError):
     def __str__(self) -> str:
         return self.strerror
 
+    def __reduce__(self):                     # picklable (Dask, process pools) with its fields
+        return type(self), (self.path, self.reason, self.errno)
+
     @property
     def bad_path(self) -> bool:
         return self.errno in self.BAD_PATH_ERRNOS
