@@ -4,7 +4,7 @@ resuming a folder written by another sweep file or metrovib version.
 The killing model is the test-only plugin ``tests/plugin_pkg/mv_killplug.py`` (installed on the
 path as in ``test_plugins.py``); the cases are 500-step reference-engine runs of a quarter car on
 a Winkler beam, on one LocalCluster of 2 single-threaded workers shared by the Dask tests. The
-test that kills a worker three times is marked ``slowci`` (``pytest -m slowci``).
+Dask tests are marked ``slowci`` (deselected by default; ``pytest -m slowci``).
 """
 
 from __future__ import annotations
@@ -114,6 +114,7 @@ def clean(site):
     return site / "clean"
 
 
+@pytest.mark.slowci                     # a LocalCluster, a worker death and restart: ~10-40 s
 def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried(site, client, clean):
     rules(site, s2="once")
     rep = ms.run_sweep(ms.load_sweep(sweep_file(site)), site / "once", ms.DaskBackend(client))
@@ -122,7 +123,7 @@ def test_a_worker_killed_mid_case_is_replaced_and_the_case_retried(site, client,
     assert (site / "once" / "summary.csv").read_bytes() == (clean / "summary.csv").read_bytes()
 
 
-@pytest.mark.slowci                     # three worker deaths and restarts: ~10-25 s
+@pytest.mark.slowci                     # three worker deaths and restarts: ~15-80 s
 def test_a_case_that_always_kills_its_worker_fails_after_the_bound_and_the_rest_complete(site, client, clean):
     rules(site, s3="always")
     sw = ms.load_sweep(sweep_file(site))
