@@ -17,7 +17,9 @@ from typing import Callable
 import numpy as np
 
 from .config import Case
+from .diagnosis import dof_location, likely_cause
 from .engine import EngineFailure, Series, run_compiled, run_reference
+from .engine.failure import GROWTH_FACTOR
 from .errors import SimulationError
 from .params import ENGINE_NAMES
 from .model import Model, build_model
@@ -48,7 +50,10 @@ def simulate(case: Case, *, engine: str | None = None,
     Raises
     ------
     SimulationError
-        On a non-finite state or a contact iteration that does not converge.
+        On a non-finite state, a state that grows without bound (checked every
+        :data:`~metrovib.engine.driver.CHUNK` steps) or a contact iteration that does not converge;
+        the message names the time, the leading wheel's position, where the state was largest and
+        the likely cause.
     """
     t0 = _time.perf_counter()
     model = build_model(case)
@@ -83,13 +88,35 @@ def engine_error(model: Model, exc: EngineFailure) -> SimulationError:
             f"run.newmark beta = {model.coefficients.beta} too small): check the track and vehicle values")
     if exc.nonfinite:
         return SimulationError(
-            f"the state became non-finite at step {step} (t = {step * dt:.6g} s){where}; the time "
-            f"step run.dt = {dt} s may be too large or a parameter unphysical (run `metrovib check`)")
+            f"the state became non-finite at step {step} (t = {step * dt:.6g} s, leading wheel at x = "
+            f"{_leading_wheel(model, step):.4g} m){where}; the time step run.dt = {dt} s may be too large or a "
+            f"parameter unphysical (run `metrovib check`); likely cause: {likely_cause(model)}")
+    if exc.diverged:
+        return SimulationError(
+            f"the state diverged (grew without bound) by step {step} (t = {step * dt:.6g} s, leading wheel at "
+            f"x = {_leading_wheel(model, step):.4g} m){where}: {_largest(model, exc)} = {exc.value:.4g}, beyond "
+            f"{exc.bound:.4g} m ({GROWTH_FACTOR:g} x the static deflection plus the largest irregularity); "
+            f"likely cause: {likely_cause(model)}")
     c = model.case.contact
     return SimulationError(
         f"contact.solver = 'fixed_point' did not converge to tolerance {c.tolerance} within "
         f"{c.max_iterations} iterations at step {step} (t = {step * dt:.6g} s){where}; lower "
         f"contact.relaxation, raise contact.max_iterations, or use solver = 'exact'")
+
+
+def _leading_wheel(model: Model, step: int) -> float:
+    """Position [m] of the leading wheel at ``step``."""
+    return float(np.max(model.wheel_positions([step])))
+
+
+def _largest(model: Model, exc: EngineFailure) -> str:
+    """The DOF of a diverged state's largest value, in words (layer or vehicle DOF name, x)."""
+    if exc.body == "vehicle":
+        names = model.vehicle.dof_names
+        name = names[exc.dof] if 0 <= exc.dof < len(names) else f"DOF {exc.dof}"
+        return f"the vehicle's {name!r} displacement [m]"
+    layer, kind, x = dof_location(model.track, exc.dof)
+    return f"the {layer} {kind} at x = {x:.4g} m [{'rad' if kind == 'rotation' else 'm'}]"
 
 
 def run_model(model: Model, engine: str = "compiled", progress=None, t_start=None) -> Result:
@@ -98,7 +125,7 @@ def run_model(model: Model, engine: str = "compiled", progress=None, t_start=Non
     Raises
     ------
     SimulationError
-        When the engine stops (non-finite state, no contact convergence).
+        When the engine stops (non-finite or diverged state, no contact convergence).
     """
     t_start = _time.perf_counter() if t_start is None else t_start
     out = initial_outputs(model)

@@ -9,6 +9,7 @@ registries or matplotlib (a test walks the imports). Modules:
 - :mod:`~metrovib.engine.banded`: banded storage, factor-once Cholesky, compiled solves/mat-vecs;
 - :mod:`~metrovib.engine.contact_solvers`: per-step contact solvers (compiled and reference);
 - :mod:`~metrovib.engine.kernel`: the compiled time loops (single run and ensemble);
+- :mod:`~metrovib.engine.failure`: why an engine stopped, and the growth test between chunks;
 - :mod:`~metrovib.engine.driver`: prepares the records and calls the compiled loops in chunks;
 - :mod:`~metrovib.engine.reference`: the scipy reference engine;
 - :mod:`~metrovib.engine.floor`: the hardware floor of a step, for benchmarks.

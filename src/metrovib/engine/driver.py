@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .banded import BandedCholesky, half_bandwidth, history_rows
-from .kernel import STATUS_NONFINITE, STATUS_NOT_POSITIVE_DEFINITE, ensemble_loop, time_loop, use_second_solve
+from .failure import EngineFailure, check_growth, growth_bounds
+from .kernel import STATUS_NOT_POSITIVE_DEFINITE, ensemble_loop, time_loop, use_second_solve
 from .newmark import NewmarkCoefficients, effective_matrix
 from .records import Band, KernelInput, Series, State, VehicleStep, validate
 
@@ -22,17 +23,6 @@ __all__ = ["Prepared", "prepare", "run_compiled", "run_compiled_ensemble", "Engi
 
 #: steps per compiled call (progress granularity)
 CHUNK = 4096
-
-
-class EngineFailure(RuntimeError):
-    """The time loop stopped: ``status`` (non-finite state or no convergence), ``step`` and the
-    ``realisation`` (-1 for a single run). The caller turns it into a user-facing error."""
-
-    def __init__(self, status: int, step: int, realisation: int = -1):
-        self.status, self.step, self.realisation = int(status), int(step), int(realisation)
-        self.nonfinite = self.status == STATUS_NONFINITE
-        self.not_positive_definite = self.status == STATUS_NOT_POSITIVE_DEFINITE
-        super().__init__(f"engine stopped with status {status} at step {step}")
 
 
 @dataclass
@@ -100,7 +90,8 @@ def run_compiled(k: KernelInput, out: Series, progress=None, prepared: Prepared 
     Raises
     ------
     EngineFailure
-        On a non-finite state or a fixed-point contact iteration that does not converge.
+        On a non-finite state, a fixed-point contact iteration that does not converge, or a state
+        grown beyond :func:`~metrovib.engine.failure.growth_bounds` (checked after every chunk).
     """
     ks = prepared or prepare(k)
     st, nw = k.initial, ks.n_wheels
@@ -110,11 +101,13 @@ def run_compiled(k: KernelInput, out: Series, progress=None, prepared: Prepared 
     counters = np.zeros(4, dtype=np.int64)
     pext = np.concatenate([np.full(nw, -np.inf), np.full(nw, np.inf)])
     om = k.output
+    bounds = growth_bounds(st.track, st.vehicle, k.wheels.r)
     for s0, s1 in _chunks(k.n_steps, progress):
         status, at = time_loop(ks.band, k.layer, ks.vehicle, k.wheels, k.solver, om, ks.co, ks.resolve, state,
                                out, counters, pext, s0, s1)
         if status:
             raise EngineFailure(status, at)
+        check_growth(state.u, state.uv, bounds, s1)
     pmax = np.max(pext[:nw]) if k.n_steps else np.max(st.contact_force)
     pmin = np.min(pext[nw:]) if k.n_steps else np.min(st.contact_force)
     return ks.counters_dict(counters, pmax, pmin, k.n_steps)
@@ -130,7 +123,7 @@ def run_compiled_ensemble(inputs, outs, progress=None) -> list[dict]:
     Raises
     ------
     EngineFailure
-        With the failing realisation's index.
+        With the failing realisation's index (the growth test as in :func:`run_compiled`).
     """
     base = inputs[0]
     ks = prepare(base)
@@ -145,11 +138,14 @@ def run_compiled_ensemble(inputs, outs, progress=None) -> list[dict]:
     pext = np.concatenate([np.full((R, nw), -np.inf), np.full((R, nw), np.inf)], axis=1)
     arrays = Series(*(np.ascontiguousarray(np.stack([o[i] for o in outs])) for i in range(len(Series._fields))))
     om = base.output
+    bounds = [growth_bounds(m.initial.track, m.initial.vehicle, m.wheels.r) for m in inputs]
     for s0, s1 in _chunks(base.n_steps, progress):
         status, at, r = ensemble_loop(ks.band, base.layer, ks.vehicle, wheels, base.solver, om, ks.co, ks.resolve,
                                       state, arrays, counters, pext, s0, s1)
         if status:
             raise EngineFailure(status, at, r)
+        for i in range(R):
+            check_growth(state.u[:, i], state.uv[i], bounds[i], s1, i)
     for i, o in enumerate(outs):
         for dst, src in zip(o, arrays):
             dst[:] = src[i]

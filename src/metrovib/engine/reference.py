@@ -13,7 +13,8 @@ import scipy.sparse as sp
 
 from ..beam import hermite_shape, timoshenko_shape
 from .contact_solvers import law_force, solve_exact_reference, solve_fixed_point_reference
-from .driver import EngineFailure
+from .driver import CHUNK
+from .failure import EngineFailure, check_growth, growth_bounds
 from .kernel import STATUS_NO_CONVERGENCE, STATUS_NONFINITE
 from .newmark import NewmarkCoefficients, NewmarkSolver, newmark_update
 from .records import SOLVER_EXACT, ContactLayer, KernelInput, Series, validate
@@ -48,7 +49,9 @@ def run_reference(k: KernelInput, out: Series, progress=None) -> dict:
     Raises
     ------
     EngineFailure
-        On a non-finite state or a fixed-point contact iteration that does not converge.
+        On a non-finite state, a fixed-point contact iteration that does not converge, or a state
+        grown beyond :func:`~metrovib.engine.failure.growth_bounds` (checked every
+        :data:`~metrovib.engine.driver.CHUNK` steps, as the compiled driver does).
     """
     validate(k)
     tr, veh, wh, sol = k.track, k.vehicle, k.wheels, k.solver
@@ -70,6 +73,7 @@ def run_reference(k: KernelInput, out: Series, progress=None) -> dict:
     iters, iters_max, lift, pmax, pmin = 0, 0, 0, -np.inf, np.inf
     every = k.output.every
     pw, pdofs = k.output.probe_weights, k.output.probe_dofs
+    bounds = growth_bounds(st.track, st.vehicle, wh.r)
     for step in range(1, k.n_steps + 1):
         xw = wh.x0 + wh.speed * (float(step) * wh.dt)
         N = sp.csc_matrix(np.column_stack([layer_load_vector(k.layer, x, n) for x in xw]))
@@ -109,7 +113,9 @@ def run_reference(k: KernelInput, out: Series, progress=None) -> dict:
                       np.sum(pw * a[pdofs], axis=1), uv, vv, av, k.observers_K @ u + k.observers_C @ v)
             for dst, val in zip(out, values):
                 dst[row] = val
-        if progress is not None and step % 4096 == 0:
+        if step % CHUNK == 0 or step == k.n_steps:               # the compiled driver's chunk ends
+            check_growth(u, uv, bounds, step)
+        if progress is not None and step % CHUNK == 0:
             progress(step, k.n_steps)
     if progress is not None:
         progress(k.n_steps, k.n_steps)
