@@ -24,7 +24,7 @@ from .static import StaticState, static_equilibrium
 from .track import TrackSystem, build_track
 from .vehicle import VehicleSystem, build_vehicle
 
-__all__ = ["Model", "build_model", "wheel_frequency"]
+__all__ = ["Model", "build_model", "window_model", "wheel_frequency"]
 
 
 @dataclass(frozen=True)
@@ -146,6 +146,36 @@ def build_model(case: Case, profile=None, base: Model | None = None) -> Model:
                            observers)
     return Model(case, track, vehicle, law, profile, co, n_steps, x0, r_wheels, probe_dofs,
                  probe_weights, static, observers, kernel, sources, r_parts)
+
+
+def window_model(model: Model, first: int, last: int) -> Model:
+    """The part of ``model``'s run from step ``first`` to step ``last``, started from static equilibrium.
+
+    The wheels start where they are at step ``first`` over the same irregularity (the rows
+    ``first .. last`` of ``r_wheels``, so the realisation is the full run's); the state at
+    ``first`` is the static equilibrium there (the dynamic state of the full run is not known
+    without running it). The window's step 0 is the full run's step ``first``.
+
+    Parameters
+    ----------
+    model : Model
+        An assembled case.
+    first, last : int
+        First and last step of the window [-], ``0 <= first < last <= model.n_steps``.
+
+    Returns
+    -------
+    Model
+    """
+    if not 0 <= first < last <= model.n_steps:
+        raise ValueError(f"window: steps {first}..{last} are not within 0..{model.n_steps}")
+    x0 = model.wheel_positions([first])[0]
+    r = np.ascontiguousarray(model.r_wheels[first:last + 1])
+    static = static_equilibrium(model.track, model.vehicle, model.law, x0, r[0], model.case.run.gravity)
+    k = model.kernel
+    kernel = k._replace(wheels=k.wheels._replace(x0=np.ascontiguousarray(x0, dtype=float), r=r), n_steps=last - first,
+                        initial=_initial(static), solver=k.solver._replace(force_scale=_force_scale(static)))
+    return replace(model, x0=x0, n_steps=last - first, r_wheels=r, static=static, kernel=kernel, r_parts=None)
 
 
 def _force_scale(static: StaticState) -> float:

@@ -18,6 +18,7 @@ from ..config import load_case
 from ..errors import CaseError, SimulationError
 from ..params import ENGINE_NAMES
 from .common import console, err, fail
+from .dt_study import output_resolution, print_dt_study
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="metrovib: metro train-induced vibration, vehicle-track interaction in time.")
@@ -210,7 +211,10 @@ def _summary(result, wall, written):
 
 
 @app.command()
-def check(case_file: Path = typer.Argument(..., help="case file (TOML)")):
+def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
+          dt_study: bool = typer.Option(False, "--dt-study", help="also run a window of the case at dt, dt/2, "
+                                        "dt/4: change per halving, observed order, Richardson value, dt for --tol"),
+          tol: float = typer.Option(0.01, "--tol", help="relative tolerance of the --dt-study dt estimate")):
     """Validate a case; print it resolved, the model size and the time-step check."""
     from ..engine.banded import half_bandwidth
     from ..model import build_model, wheel_frequency
@@ -241,14 +245,25 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)")):
     if f > 0:
         spp = 1.0 / (f * model.dt)
         tab.add_row("highest resonance (wheel on contact)", f"{f:.1f} Hz -> {spp:.1f} steps per period")
+    f_n, f_band, f_edge = output_resolution(model)
+    tab.add_row("highest output frequency", f"{f_n:.4g} Hz (Nyquist of dt x output.every = {case.output.every}) "
+                f"against the assessment's bands up to {f_band:g} Hz (upper edge {f_edge:.4g} Hz)")
     console.print(tab)
     if f > 0 and 1.0 / (f * model.dt) < 20:
         console.print(f"[bold yellow]warning:[/] dt = {model.dt:g} s gives fewer than 20 steps per period "
                       f"of the {f:.1f} Hz wheel-contact resonance; use dt <= {1 / (20 * f):.3g} s")
+    if f_n < f_edge:
+        console.print(f"[bold yellow]warning:[/] the output resolves up to {f_n:.4g} Hz, below the {f_band:g} Hz "
+                      f"band's upper edge {f_edge:.4g} Hz the assessment reports: lower output.every to "
+                      f"<= {max(1, int(1 / (2 * model.dt * f_edge)))} or run.dt", highlight=False)
     _source_warnings(case, model)
     _track_checks(case, model, console)
     if case.ground is not None:
         _ground_checks(case.ground)
+    if dt_study:
+        if not tol > 0:
+            fail(CaseError(f"--tol: {tol} must be > 0"), 2)
+        print_dt_study(case, tol)
 
 
 def _source_warnings(case, model) -> None:
