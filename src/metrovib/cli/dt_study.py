@@ -20,12 +20,13 @@ def _dt(v: float, dt: float) -> str:
     return f"{v:.3g}" + (" (> 100 dt)" if v > 100 * dt else "")
 
 
-def print_dt_study(case, tol: float) -> None:
-    """Run :func:`metrovib.dt_study.dt_study` on ``case`` and print its table."""
+def print_dt_study(case, tol: float, window: float) -> None:
+    """Run :func:`metrovib.dt_study.dt_study` on ``case`` (tolerance ``tol`` [-], measured window
+    ``window`` [m]) and print its tables."""
     from ..dt_study import dt_study
 
     try:
-        st = dt_study(case, tol=tol)
+        st = dt_study(case, tol=tol, window=window)
     except SimulationError as exc:
         fail(exc, 1)
     w, dts = st.window, st.dts

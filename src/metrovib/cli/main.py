@@ -18,6 +18,7 @@ from ..config import load_case
 from ..errors import CaseError, SimulationError
 from ..params import ENGINE_NAMES
 from .common import console, err, fail
+from ..dt_study import WINDOW as DT_WINDOW
 from .dt_study import output_resolution, print_dt_study
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -214,7 +215,9 @@ def _summary(result, wall, written):
 def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
           dt_study: bool = typer.Option(False, "--dt-study", help="also run a window of the case at dt, dt/2, "
                                         "dt/4: change per halving, observed order, Richardson value, dt for --tol"),
-          tol: float = typer.Option(0.01, "--tol", help="relative tolerance of the --dt-study dt estimate")):
+          tol: float = typer.Option(0.01, "--tol", help="relative tolerance of the --dt-study dt estimate"),
+          window: float = typer.Option(DT_WINDOW, "--window", help="--dt-study: measured travel of the leading "
+                                       "wheel around the probes [m] (plus the wheel span)")):
     """Validate a case; print it resolved, the model size and the time-step check."""
     from ..engine.banded import half_bandwidth
     from ..model import build_model, wheel_frequency
@@ -261,9 +264,10 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     if case.ground is not None:
         _ground_checks(case.ground)
     if dt_study:
-        if not tol > 0:
-            fail(CaseError(f"--tol: {tol} must be > 0"), 2)
-        print_dt_study(case, tol)
+        for name, value in (("--tol", tol), ("--window", window)):
+            if not value > 0:
+                fail(CaseError(f"{name}: {value} must be > 0"), 2)
+        print_dt_study(case, tol, window)
 
 
 def _source_warnings(case, model) -> None:

@@ -1,0 +1,109 @@
+"""A run that blows up but stays finite is stopped after the chunk it passes the growth bound in:
+both engines, the ensemble driver, the user-facing message and the CLI (exit 1, no file)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import metrovib
+from metrovib.cli import app
+from metrovib.diagnosis import dof_location, newmark_limit
+from metrovib.engine import EngineFailure, run_compiled
+from metrovib.engine.failure import GROWTH_FACTOR, STATUS_DIVERGED, check_growth, growth_bounds
+from metrovib.model import build_model
+from metrovib.simulate import initial_outputs, run_model
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+#: beta = 0.2 < gamma/2: stable for omega dt < 1/sqrt(0.05) = 4.47; the rail's 7.3 kHz element
+#: bending (omega dt = 4.61 at dt = 1e-4 s) grows slowly: after 400 steps (5.0 .. 6.6 m) its rotation
+#: is ~20 rad, finite but far beyond the bound (1000 x (0.55 mm static + 0.06 mm irregularity)).
+SLOW_BLOW_UP = {"run.newmark": {"beta": 0.2, "gamma": 0.5}, "run.x_end": 6.6,
+                "output.probes": [{"layer": "rail", "x": 6.0}]}
+
+
+def slow_case():
+    return metrovib.load_case(EXAMPLES / "paper_40ms.toml").updated(SLOW_BLOW_UP)
+
+
+def test_growth_bounds_and_check():
+    track0, veh0, r = np.array([1e-3, -2e-3]), np.array([0.3]), np.array([[5e-3], [-1e-3]])
+    bt, bv = growth_bounds(track0, veh0, r)
+    assert bt == pytest.approx(GROWTH_FACTOR * 7e-3) and bv == pytest.approx(GROWTH_FACTOR * 0.305)
+    assert growth_bounds(np.zeros(2), np.zeros(0), np.zeros((3, 1))) == (pytest.approx(1e-3), pytest.approx(1e-3))
+    check_growth(np.array([6.9, -6.9]), np.array([300.0]), (bt, bv), 10)          # within: no error
+    with pytest.raises(EngineFailure) as info:
+        check_growth(np.array([1.0, -7.5]), np.array([0.0]), (bt, bv), 10, 3)
+    e = info.value
+    assert (e.status, e.diverged, e.body, e.dof, e.value, e.step, e.realisation) == \
+        (STATUS_DIVERGED, True, "track", 1, -7.5, 10, 3)
+    with pytest.raises(EngineFailure, match="status 4") as info:
+        check_growth(np.array([0.0]), np.array([0.0, 400.0]), (bt, bv), 10)
+    assert (info.value.body, info.value.dof) == ("vehicle", 1)
+
+
+def test_newmark_limits():
+    assert newmark_limit(0.25, 0.5) == np.inf and newmark_limit(0.3, 0.4) == 0.0
+    assert newmark_limit(0.2, 0.5) == pytest.approx(1 / np.sqrt(0.05))
+
+
+def test_compiled_engine_stops_a_finite_blow_up():
+    model = build_model(slow_case())
+    with pytest.raises(EngineFailure) as info:
+        run_compiled(model.kernel, initial_outputs(model))
+    e = info.value
+    assert e.diverged and e.step == 400 and e.body == "track"
+    assert np.isfinite(e.value) and abs(e.value) > e.bound
+    assert e.bound == pytest.approx(GROWTH_FACTOR * (np.max(np.abs(model.static.track)) + np.max(np.abs(model.r_wheels))))
+    assert dof_location(model.track, e.dof)[0] == "rail"
+
+
+@pytest.mark.parametrize("engine", ["compiled", "reference"])
+def test_simulation_error_names_time_wheel_place_and_cause(engine):
+    with pytest.raises(metrovib.SimulationError) as info:
+        metrovib.simulate(slow_case(), engine=engine)
+    msg = str(info.value)
+    assert "diverged" in msg and "by step 400 (t = 0.04 s, leading wheel at x = 6.6 m)" in msg
+    assert "the rail rotation at x = " in msg
+    assert "run.newmark beta = 0.2 < gamma/2 = 0.25 is only conditionally stable (omega dt < 4.47)" in msg
+    assert "highest track resonance 73" in msg and "use beta >= gamma/2" in msg
+
+
+def test_gamma_below_one_half_is_named():
+    """gamma < 1/2 (not allowed in a case file, so set on the kernel): an undamped Winkler beam's
+    modes grow every step; stopped after the 200 steps with a finite state."""
+    case = metrovib.load_case(EXAMPLES / "bench_winkler_moving.toml").updated({"run.x_end": 12.0})
+    model = build_model(case)
+    model = dataclasses.replace(model, kernel=model.kernel._replace(gamma=0.4))
+    with pytest.raises(metrovib.SimulationError) as info:
+        run_model(model)
+    msg = " ".join(str(info.value).split())
+    assert "diverged" in msg and "(t = 0.04 s, leading wheel at x = 12 m)" in msg and "the rail " in msg
+    assert "run.newmark gamma = 0.4 < 1/2 makes the Newmark rule amplify every mode" in msg
+
+
+def test_ensemble_driver_names_the_realisation():
+    from metrovib.engine import run_compiled_ensemble
+
+    base = build_model(slow_case())
+    models = [base, build_model(slow_case().updated({"irregularity.seed": 2}), base=base)]
+    with pytest.raises(EngineFailure) as info:
+        run_compiled_ensemble([m.kernel for m in models], [initial_outputs(m) for m in models])
+    e = info.value
+    assert e.diverged and e.step == 400 and e.realisation in (0, 1) and np.isfinite(e.value)
+
+
+def test_cli_run_exits_1_with_the_message_and_no_file(tmp_path):
+    case_file = tmp_path / "case.toml"
+    case_file.write_text(slow_case().to_toml(), encoding="utf-8")
+    out = tmp_path / "out"
+    out.mkdir()
+    res = CliRunner().invoke(app, ["run", str(case_file), "-o", str(out / "r.nc"), "-q"])
+    assert res.exit_code == 1, res.output
+    err = " ".join(res.stderr.split())
+    assert "diverged" in err and "leading wheel at x = 6.6 m" in err and "conditionally stable" in err
+    assert list(out.iterdir()) == []
