@@ -94,9 +94,9 @@ def engine_error(model: Model, exc: EngineFailure) -> SimulationError:
     if exc.diverged:
         return SimulationError(
             f"the state diverged (grew without bound) by step {step} (t = {step * dt:.6g} s, leading wheel at "
-            f"x = {_leading_wheel(model, step):.4g} m){where}: {_largest(model, exc)} = {exc.value:.4g}, beyond "
-            f"{exc.bound:.4g} m ({GROWTH_FACTOR:g} x the static deflection plus the largest irregularity); "
-            f"likely cause: {likely_cause(model)}")
+            f"x = {_leading_wheel(model, step):.4g} m){where}: {_largest(model, exc)}, beyond the bound "
+            f"{exc.bound:.4g} ({GROWTH_FACTOR:g} x the largest static displacement plus the largest irregularity "
+            f"[m]); likely cause: {likely_cause(model)}")
     c = model.case.contact
     return SimulationError(
         f"contact.solver = 'fixed_point' did not converge to tolerance {c.tolerance} within "
@@ -114,9 +114,9 @@ def _largest(model: Model, exc: EngineFailure) -> str:
     if exc.body == "vehicle":
         names = model.vehicle.dof_names
         name = names[exc.dof] if 0 <= exc.dof < len(names) else f"DOF {exc.dof}"
-        return f"the vehicle's {name!r} displacement [m]"
+        return f"the vehicle's {name!r} displacement = {exc.value:.4g} m"
     layer, kind, x = dof_location(model.track, exc.dof)
-    return f"the {layer} {kind} at x = {x:.4g} m [{'rad' if kind == 'rotation' else 'm'}]"
+    return f"the {layer} {kind} at x = {x:.4g} m = {exc.value:.4g} {'rad' if kind == 'rotation' else 'm'}"
 
 
 def run_model(model: Model, engine: str = "compiled", progress=None, t_start=None) -> Result:
