@@ -40,6 +40,17 @@ def test_window_is_around_the_probes():
     assert (w.start, w.first, w.last, w.n_steps) == (750, 1750, 3250, 5000)
 
 
+def test_the_irregularity_is_the_same_realisation_at_every_dt():
+    from metrovib.model import build_model
+
+    case = short_case()
+    x_end = case.run.x_start + 5000 * (case.run.speed * case.run.dt)
+    r = [build_model(case.updated({"run.dt": 1e-4 / m, "run.x_end": x_end})).r_wheels for m in (1, 2, 4)]
+    assert r[0].shape == (5001, 1) and np.ptp(r[0]) > 1e-3
+    np.testing.assert_array_equal(r[1][::2], r[0])
+    np.testing.assert_array_equal(r[2][::4], r[0])
+
+
 @pytest.fixture(scope="module")
 def study():
     case = short_case()
