@@ -61,15 +61,15 @@ def test_average_acceleration_is_second_order_and_richardson_approaches_dt8(stud
     case, st = study
     assert st.dts == (1e-4, 5e-5, 2.5e-5) and st.formal_order == 2.0
     q = {x.name: x for x in st.quantities}
-    assert list(q) == ["contact force, peak", "rail displ. at wheel, peak", "rail @ 15 m acc., peak",
-                       "rail @ 15 m acc., RMS", "slab @ 15 m acc., peak", "slab @ 15 m acc., RMS"]
-    for name in ("contact force, peak", "rail displ. at wheel, peak"):
+    assert list(q) == ["contact force peak", "rail under wheel peak", "rail @ 15 m acc. peak",
+                       "rail @ 15 m acc. RMS", "slab @ 15 m acc. peak", "slab @ 15 m acc. RMS"]
+    for name in ("contact force peak", "rail under wheel peak"):
         assert 1.5 < q[name].order < 2.5, (name, q[name].order)
     fine = window_values(case, st.window, 3)                  # dt/8
-    for name in ("contact force, peak", "rail displ. at wheel, peak", "rail @ 15 m acc., RMS"):
+    for name in ("contact force peak", "rail under wheel peak", "rail @ 15 m acc. RMS"):
         x = q[name]
         assert abs(x.extrapolated - fine[name][0]) < abs(x.values[-1] - fine[name][0]), name
-    assert q["contact force, peak"].values[0] == pytest.approx(q["contact force, peak"].extrapolated, rel=1e-4)
+    assert q["contact force peak"].values[0] == pytest.approx(q["contact force peak"].extrapolated, rel=1e-4)
     assert st.dt_needed > 1e-4                                # the paper's dt meets 1 %
 
 
@@ -80,7 +80,7 @@ def test_check_prints_the_table_and_the_output_resolution(tmp_path):
     assert res.exit_code == 0, res.output
     out = " ".join(res.stdout.split())
     assert "time-step study" in out and "window: leading wheel from x = 14 m to 16 m" in out
-    assert "dt/4" in out and "Richardson" in out and "dt for 0.5 %" in out and "contact force, peak" in out
+    assert "dt/4" in out and "Richardson" in out and "dt for 0.5%" in out and "contact force peak" in out
     assert "highest output frequency" in out and "250 Hz (Nyquist of dt x output.every" in out
     assert ("warning: the output resolves up to 250 Hz, below the 250 Hz band's upper edge 281.8 Hz the assessment "
             "reports: lower output.every to <= 17") in out

@@ -185,7 +185,7 @@ def window_values(case: Case, win: StudyWindow, level: int, engine: str | None =
     -------
     dict
         ``name -> (value, unit)``: peak contact force [kN], peak rail displacement under the
-        wheels [mm], each probe's peak |acceleration| and RMS acceleration [m/s^2] over the
+        wheels (``"rail under wheel peak"``) [mm], each probe's peak |acceleration| and RMS acceleration [m/s^2] over the
         window.
 
     Raises
@@ -205,12 +205,12 @@ def window_values(case: Case, win: StudyWindow, level: int, engine: str | None =
         raise ValueError(f"dt study: {model.n_steps} steps at dt/{m}, expected {win.n_steps * m}")
     res = run_model(window_model(model, win.start * m, win.last * m), engine=engine or run.engine)
     rows = slice((win.first - win.start) * m, (win.last - win.start) * m + 1, m)   # the base step's times
-    out = {"contact force, peak": (float(np.max(res["contact_force"][rows])) / 1e3, "kN"),
-           "rail displ. at wheel, peak": (1e3 * float(np.max(res["rail_displacement_at_wheel"][rows])), "mm")}
+    out = {"contact force peak": (float(np.max(res["contact_force"][rows])) / 1e3, "kN"),
+           "rail under wheel peak": (1e3 * float(np.max(res["rail_displacement_at_wheel"][rows])), "mm")}
     for i, (lay, x) in enumerate(zip(res.probe_layer, res.probe_x)):
         a = res["acceleration"][rows, i]
-        out[f"{lay} @ {x:g} m acc., peak"] = (float(np.max(np.abs(a))), "m/s²")
-        out[f"{lay} @ {x:g} m acc., RMS"] = (float(np.sqrt(np.mean(a ** 2))), "m/s²")
+        out[f"{lay} @ {x:g} m acc. peak"] = (float(np.max(np.abs(a))), "m/s²")
+        out[f"{lay} @ {x:g} m acc. RMS"] = (float(np.sqrt(np.mean(a ** 2))), "m/s²")
     return out
 
 
