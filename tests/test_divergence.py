@@ -14,14 +14,15 @@ import metrovib
 from metrovib.cli import app
 from metrovib.diagnosis import dof_location, newmark_limit
 from metrovib.engine import EngineFailure, run_compiled
-from metrovib.engine.failure import GROWTH_FACTOR, STATUS_DIVERGED, check_growth, growth_bounds
+from metrovib.engine.failure import (GROWTH_FACTOR, STATUS_DIVERGED, check_growth, growth_bounds, mid_deflection,
+                                     total_load)
 from metrovib.model import build_model
 from metrovib.simulate import initial_outputs, run_model
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: beta = 0.2 < gamma/2: stable for omega dt < 1/sqrt(0.05) = 4.47; the rail's 7.3 kHz element
 #: bending (omega dt = 4.61 at dt = 1e-4 s) grows slowly: after 400 steps (5.0 .. 6.6 m) its rotation
-#: is ~20 rad, finite but far beyond the bound (1000 x (0.55 mm static + 0.06 mm irregularity)).
+#: is ~20 rad, finite but far beyond the bound (1000 x (0.59 mm static + 0.05 mm irregularity)).
 SLOW_BLOW_UP = {"run.newmark": {"beta": 0.2, "gamma": 0.5}, "run.x_end": 6.6,
                 "output.probes": [{"layer": "rail", "x": 6.0}]}
 
@@ -31,19 +32,34 @@ def slow_case():
 
 
 def test_growth_bounds_and_check():
-    track0, veh0, r = np.array([1e-3, -2e-3]), np.array([0.3]), np.array([[5e-3], [-1e-3]])
-    bt, bv = growth_bounds(track0, veh0, r)
-    assert bt == pytest.approx(GROWTH_FACTOR * 7e-3) and bv == pytest.approx(GROWTH_FACTOR * 0.305)
-    assert growth_bounds(np.zeros(2), np.zeros(0), np.zeros((3, 1))) == (pytest.approx(1e-3), pytest.approx(1e-3))
-    check_growth(np.array([6.9, -6.9]), np.array([300.0]), (bt, bv), 10)          # within: no error
+    model = build_model(slow_case())
+    k = model.kernel
+    p0 = float(np.sum(model.static.contact_force))
+    mid = mid_deflection(k, p0)             # 76 kN at mid-track (no Hertz spring): 0.59 mm, 0.56 mm at 5 m
+    assert mid == pytest.approx(np.max(np.abs(model.static.track)), rel=0.1) and total_load(k) == p0
+    bt, bv = growth_bounds(k)
+    d = max(mid, np.max(np.abs(model.static.track))) + np.max(np.abs(model.r_wheels))
+    assert bt == pytest.approx(GROWTH_FACTOR * d) and bv == pytest.approx(GROWTH_FACTOR * (np.max(model.static.vehicle) + d))
+    check_growth(np.array([0.99 * bt, -0.99 * bt]), np.array([0.99 * bv]), (bt, bv), 10)     # within: no error
     with pytest.raises(EngineFailure) as info:
-        check_growth(np.array([1.0, -7.5]), np.array([0.0]), (bt, bv), 10, 3)
+        check_growth(np.array([0.5 * bt, -1.01 * bt]), np.array([0.0]), (bt, bv), 10, 3)
     e = info.value
     assert (e.status, e.diverged, e.body, e.dof, e.value, e.step, e.realisation) == \
-        (STATUS_DIVERGED, True, "track", 1, -7.5, 10, 3)
+        (STATUS_DIVERGED, True, "track", 1, -1.01 * bt, 10, 3)
     with pytest.raises(EngineFailure, match="status 4") as info:
-        check_growth(np.array([0.0]), np.array([0.0, 400.0]), (bt, bv), 10)
+        check_growth(np.array([0.0]), np.array([0.0, 1.01 * bv]), (bt, bv), 10)
     assert (info.value.body, info.value.dof) == ("vehicle", 1)
+
+
+def test_a_load_entering_over_a_support_is_not_a_divergence():
+    """The moving force starts on the beam's support (no static deflection at t = 0): the bound
+    comes from the deflection under the load at mid-span (P L^3 / (48 EI) = 1.667 mm, Fryba)."""
+    case = metrovib.load_case(EXAMPLES / "bench_fryba.toml")
+    k = build_model(case).kernel
+    assert np.max(np.abs(k.initial.track)) < 1e-12
+    assert mid_deflection(k, total_load(k)) == pytest.approx(1e5 * 20.0 ** 3 / (48 * 1e10), rel=1e-6)
+    res = metrovib.simulate(case)
+    assert np.max(res["displacement"]) < 0.01 * growth_bounds(k)[0]
 
 
 def test_newmark_limits():
@@ -58,7 +74,7 @@ def test_compiled_engine_stops_a_finite_blow_up():
     e = info.value
     assert e.diverged and e.step == 400 and e.body == "track"
     assert np.isfinite(e.value) and abs(e.value) > e.bound
-    assert e.bound == pytest.approx(GROWTH_FACTOR * (np.max(np.abs(model.static.track)) + np.max(np.abs(model.r_wheels))))
+    assert e.bound == growth_bounds(model.kernel)[0]
     assert dof_location(model.track, e.dof)[0] == "rail"
 
 

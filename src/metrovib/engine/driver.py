@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .banded import BandedCholesky, half_bandwidth, history_rows
-from .failure import EngineFailure, check_growth, growth_bounds
+from .failure import EngineFailure, check_growth, growth_bounds, mid_deflection, total_load
 from .kernel import STATUS_NOT_POSITIVE_DEFINITE, ensemble_loop, time_loop, use_second_solve
 from .newmark import NewmarkCoefficients, effective_matrix
 from .records import Band, KernelInput, Series, State, VehicleStep, validate
@@ -101,7 +101,7 @@ def run_compiled(k: KernelInput, out: Series, progress=None, prepared: Prepared 
     counters = np.zeros(4, dtype=np.int64)
     pext = np.concatenate([np.full(nw, -np.inf), np.full(nw, np.inf)])
     om = k.output
-    bounds = growth_bounds(st.track, st.vehicle, k.wheels.r)
+    bounds = growth_bounds(k)
     for s0, s1 in _chunks(k.n_steps, progress):
         status, at = time_loop(ks.band, k.layer, ks.vehicle, k.wheels, k.solver, om, ks.co, ks.resolve, state,
                                out, counters, pext, s0, s1)
@@ -138,7 +138,8 @@ def run_compiled_ensemble(inputs, outs, progress=None) -> list[dict]:
     pext = np.concatenate([np.full((R, nw), -np.inf), np.full((R, nw), np.inf)], axis=1)
     arrays = Series(*(np.ascontiguousarray(np.stack([o[i] for o in outs])) for i in range(len(Series._fields))))
     om = base.output
-    bounds = [growth_bounds(m.initial.track, m.initial.vehicle, m.wheels.r) for m in inputs]
+    mid = mid_deflection(base, total_load(base))
+    bounds = [growth_bounds(m, mid) for m in inputs]
     for s0, s1 in _chunks(base.n_steps, progress):
         status, at, r = ensemble_loop(ks.band, base.layer, ks.vehicle, wheels, base.solver, om, ks.co, ks.resolve,
                                       state, arrays, counters, pext, s0, s1)

@@ -6,26 +6,33 @@ kernel's finiteness test never sees. :func:`check_growth` is run by both engines
 of steps (not every step, so it costs nothing measurable; it only reads the state, so results are
 unchanged). It stops the run when a displacement exceeds :func:`growth_bounds`:
 
-    bound = GROWTH_FACTOR * max(max |u_static| + max |r|, FLOOR)
+    track:   GROWTH_FACTOR * max(d_track, FLOOR),   d_track = max(|u_static|, |u_mid|) + max |r|
+    vehicle: GROWTH_FACTOR * max(max |uv_static| + d_track, FLOOR)
 
-separately for the track and the vehicle DOFs, with ``u_static`` the static start of that body
-and ``r`` the irregularity under the wheels over the whole run. The argument: a linear track and
-vehicle driven by the wheel loads and the irregularity respond with the static deflection times a
-dynamic amplification (below ~10 even at a lightly damped resonance) plus the irregularity the
-wheel follows (a wheel that leaves the rail rises by about the irregularity it meets), so a
-legitimate state stays within a few times ``max |u_static| + max |r|``; 1000 times that is a
-state no physical run reaches and an unstable one passes within a few more steps of exponential
-growth. ``FLOOR`` (1 um) keeps the bound positive for a run without load or irregularity. Every
-example stays below 1 % of its bound.
+with ``u_static`` the static start, ``u_mid`` the static deflection ``K^-1 f`` under the total
+wheel load at the middle of the contact layer (the start alone is not enough: a load that enters
+over a support starts with no deflection at all) and ``r`` the irregularity under the wheels over
+the whole run. The argument: a linear track and vehicle driven by the wheel loads and the
+irregularity respond with the static deflection times a dynamic amplification (below ~10 even at
+a lightly damped resonance) plus the irregularity the wheel follows (a wheel that leaves the rail
+rises by about the irregularity it meets), so a legitimate state stays within a few times
+``d_track``; 1000 times that is a state no physical run reaches and an unstable one passes within
+a few more steps of exponential growth. ``FLOOR`` (1 um) keeps the bound positive for a run
+without load or irregularity. Every example stays below 1 % of its bound.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from .kernel import STATUS_NONFINITE, STATUS_NOT_POSITIVE_DEFINITE
 
-__all__ = ["EngineFailure", "STATUS_DIVERGED", "GROWTH_FACTOR", "growth_bounds", "check_growth"]
+__all__ = ["EngineFailure", "STATUS_DIVERGED", "GROWTH_FACTOR", "growth_bounds", "mid_deflection", "total_load",
+           "check_growth"]
 
 #: the state grew beyond :func:`growth_bounds` (a Python-side status, next to the kernel's)
 STATUS_DIVERGED = 4
@@ -55,29 +62,66 @@ class EngineFailure(RuntimeError):
         super().__init__(f"engine stopped with status {status} at step {step}")
 
 
-def growth_bounds(track0, vehicle0, r) -> tuple[float, float]:
-    """The displacement bounds [m] of the track and the vehicle DOFs (module docstring).
+def growth_bounds(k, mid: float | None = None) -> tuple[float, float]:
+    """The displacement bounds [m] of the track and the vehicle DOFs of a run (module docstring).
 
     Parameters
     ----------
-    track0 : ndarray, shape (n_dof,)
-        Static track displacements [m] (rotations [rad]) at t = 0.
-    vehicle0 : ndarray, shape (n_vdof,)
-        Static vehicle displacements [m] at t = 0.
-    r : ndarray
-        Irregularity under the wheels over the run [m].
+    k : KernelInput
+        The run (its track stiffness, contact layer, initial state and irregularity).
+    mid : float, optional
+        :func:`mid_deflection` of the run's track and load [m] if already known (ensemble members
+        share it); default computed.
 
     Returns
     -------
     (float, float)
         The track and the vehicle bound [m].
     """
-    r_max = float(np.max(np.abs(r))) if r.size else 0.0
+    st = k.initial
+    if mid is None:
+        mid = mid_deflection(k, total_load(k))
+    d_track = max(_max_abs(st.track), mid) + _max_abs(k.wheels.r)
+    return GROWTH_FACTOR * max(d_track, FLOOR), GROWTH_FACTOR * max(_max_abs(st.vehicle) + d_track, FLOOR)
 
-    def bound(u0):
-        return GROWTH_FACTOR * max((float(np.max(np.abs(u0))) if u0.size else 0.0) + r_max, FLOOR)
 
-    return bound(track0), bound(vehicle0)
+def total_load(k) -> float:
+    """The total wheel load [N] of a run: its prescribed forces, or the static contact forces."""
+    return float(np.sum(np.abs(k.wheels.force if k.wheels.prescribed else k.initial.contact_force)))
+
+
+def _max_abs(x) -> float:
+    return float(np.max(np.abs(x))) if np.size(x) else 0.0
+
+
+def mid_deflection(k, load: float) -> float:
+    """Largest static displacement [m] of the track under ``load`` [N] at the contact layer's middle node.
+
+    Parameters
+    ----------
+    k : KernelInput
+        The run (its track stiffness and contact layer).
+    load : float
+        The total wheel load [N].
+
+    Returns
+    -------
+    float
+        ``max |K^-1 f|`` [m]; 0 without load, or when the middle node is constrained or ``K`` singular.
+    """
+    dofs = k.layer.dofs[:, 0]
+    dof = int(dofs[dofs.size // 2])
+    if load == 0 or dof < 0:
+        return 0.0
+    f = np.zeros(k.track.K.shape[0])
+    f[dof] = load
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            u = spla.spsolve(sp.csc_matrix(k.track.K), f)
+        except (RuntimeError, ValueError):          # pragma: no cover (a singular factorisation)
+            return 0.0
+    return _max_abs(u) if np.all(np.isfinite(u)) else 0.0
 
 
 def check_growth(u, uv, bounds, step: int, realisation: int = -1) -> None:

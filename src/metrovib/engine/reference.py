@@ -73,7 +73,7 @@ def run_reference(k: KernelInput, out: Series, progress=None) -> dict:
     iters, iters_max, lift, pmax, pmin = 0, 0, 0, -np.inf, np.inf
     every = k.output.every
     pw, pdofs = k.output.probe_weights, k.output.probe_dofs
-    bounds = growth_bounds(st.track, st.vehicle, wh.r)
+    bounds = growth_bounds(k)
     for step in range(1, k.n_steps + 1):
         xw = wh.x0 + wh.speed * (float(step) * wh.dt)
         N = sp.csc_matrix(np.column_stack([layer_load_vector(k.layer, x, n) for x in xw]))
