@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 import metrovib
 from metrovib.cli import app
-from metrovib.diagnosis import dof_location, newmark_limit
+from metrovib.diagnosis import dof_location, likely_cause, newmark_limit
 from metrovib.engine import EngineFailure, run_compiled
 from metrovib.engine.failure import (GROWTH_FACTOR, STATUS_DIVERGED, check_growth, growth_bounds, mid_deflection,
                                      total_load)
@@ -123,3 +123,13 @@ def test_cli_run_exits_1_with_the_message_and_no_file(tmp_path):
     err = " ".join(res.stderr.split())
     assert "diverged" in err and "leading wheel at x = 6.6 m" in err and "conditionally stable" in err
     assert list(out.iterdir()) == []
+
+
+def test_locations_and_the_cause_with_stable_parameters():
+    model = build_model(metrovib.load_case(EXAMPLES / "paper_40ms.toml"))
+    tr = model.track
+    assert dof_location(tr, int(tr.dof_map[10, 1, 0])) == ("slab", "displacement", pytest.approx(6.0))
+    assert dof_location(tr, int(tr.dof_map[100, 2, 1])) == ("base", "rotation", pytest.approx(60.0))
+    cause = likely_cause(model)
+    assert cause.startswith("the Newmark parameters (beta = 0.25, gamma = 0.5) are unconditionally stable")
+    assert "the wheel on the contact spring (186.7 Hz) has 53.6 steps per period" in cause

@@ -124,7 +124,8 @@ def likely_cause(model) -> str:
                 f"(omega dt < {limit:.3g}); {freqs} give omega dt = {wdt:.3g} at run.dt = {dt:g} s, which "
                 f"{verdict} the limit: use beta >= gamma/2 (0.25: average acceleration) or "
                 f"run.dt < {limit / (2 * np.pi * f_max):.3g} s")
+    wheel = (f"the wheel on the contact spring ({f_wheel:.4g} Hz) has {1 / (f_wheel * dt):.3g} steps per period at "
+             f"run.dt = {dt:g} s (20 or more: run.dt <= {1 / (20 * f_wheel):.3g} s); " if f_wheel > 0 else "")
     return (f"the Newmark parameters (beta = {beta:g}, gamma = {gamma:g}) are unconditionally stable, so a "
-            f"growing state points to the model: {freqs} (omega dt = {wdt:.3g} at run.dt = {dt:g} s); check "
-            f"the contact stiffness (contact.*), zero or negative stiffness, damping or mass values, and "
-            f"run.dt against 1/(20 f) = {1 / (20 * f_max):.3g} s")
+            f"growing state points to the model: {wheel}check the contact stiffness (contact.*) and zero or "
+            f"negative stiffness, damping or mass values")
