@@ -43,8 +43,12 @@ kernels on one (xi, eta) grid, eta-integrated once per receiver, cost ~1 s per f
 routes agree to 5e-5 at a test wavenumber (``tests/ground/test_ground_halfspace.py``).
 
 Also required here: the circle r = a_soil lies inside one layer (interfaces may touch it but not
-cut it), and receivers are not level with the tunnel (|z| >= a_soil) -- the source and receiver
-depths then differ and every wavenumber integrand decays exponentially.
+cut it), and receivers lie in the soil outside it (distance from the axis > a_soil). Receivers
+in the tunnel layer within a_soil in depth of the circle -- level with the tunnel included, where
+the source and receiver depths coincide and the layered integrand does not decay -- are computed
+as the full-space PiP field plus the reflected part (layered minus full-space kernels, which
+decay exponentially): :mod:`.hs_split`. Every other receiver goes through the layered kernels
+directly, whose integrand decays like ``exp(-k |z_r - z_s|)``.
 
 Convergence control per frequency (counts returned): ring modes by the remainder estimate of
 :func:`~metrovib.ground.synthesis.mode_remainder` (on the first grid); circle points N by an
@@ -71,6 +75,7 @@ from ..halfspace.params import soil_from_dict
 from . import cache
 from .coupled import System
 from .fictitious import circle_forces, fictitious_tractions
+from .hs_split import solve_split, split_mask
 from .hs_wavenumber import KernelTable, depth_gap, grid, projections, synthesize_receivers
 from .params import SoilParams, tunnel_params
 from .synthesis import MAX_MODES, mode_remainder
@@ -131,14 +136,25 @@ class HalfspaceCase:
     soil : LayeredSoilParams
     green : str
         'layered' (the half-space) or 'full_space' (closed-form Stokes kernels of the tunnel layer:
-        the check of step 1 and 2 without the half-space).
+        the check of step 1 and 2 without the half-space); 'reflected' (layered minus full space,
+        :mod:`.hs_split`) on sub-cases.
     x, y, depth : ndarray, shape (R,)
         Receiver coordinates: along the tunnel, offset [m], depth below the surface [m].
+    layer : int
+        Index of the tunnel layer.
+    gap : float or None
+        Decay length of the kernels [m] if set (reflected sub-cases), else the depth gap.
     """
 
-    def __init__(self, system, soil, green, x, y, depth):
+    def __init__(self, system, soil, green, x, y, depth, layer=0, gap=None):
         self.system, self.soil, self.green = system, soil, green
         self.x, self.y, self.depth = x, y, depth
+        self.layer, self.gap = layer, gap
+
+    def subset(self, mask, green=None, gap=None):
+        """The case restricted to receivers ``mask``."""
+        return HalfspaceCase(self.system, self.soil, green or self.green, self.x[mask], self.y[mask],
+                             self.depth[mask], self.layer, gap)
 
 
 def resolve_halfspace(tunnel, soil, receivers, green="layered"):
@@ -154,10 +170,10 @@ def resolve_halfspace(tunnel, soil, receivers, green="layered"):
         # a ready system, e.g. System.free_field(layer_soil, a): no tunnel, the force acts on the
         # imaginary cylinder r = a (a point force at the invert); its soil must be the tunnel layer
         system = tunnel
-        _check_geometry(soil, system.a_soil)
+        layer = _check_geometry(soil, system.a_soil)
     else:
         tunnel = tunnel_params(tunnel)
-        _, fs = tunnel_layer(soil, tunnel)
+        layer, fs = tunnel_layer(soil, tunnel)
         system = System.from_params(tunnel, fs)
     for j, lay in enumerate(soil.layers):
         if lay.loss_factor <= 0:
@@ -174,12 +190,13 @@ def resolve_halfspace(tunnel, soil, receivers, green="layered"):
         if dep < -1e-9 * d:
             raise CaseError(f"receivers.{i}: z = {z} m is above the surface (z <= axis_depth = {d} m)",
                             key=f"receivers.{i}")
-        if abs(z) < a * (1 + 1e-9):
-            raise CaseError(f"receivers.{i}: (y, z) = ({y}, {z}) m is level with the tunnel (|z| < "
-                            f"{a} m): not supported by the half-space model (use |z| >= the outer "
-                            "radius, e.g. the surface, or the full-space model)", key=f"receivers.{i}")
+        if math.hypot(y, z) <= a * (1 + 1e-9):
+            raise CaseError(f"receivers.{i}: (y, z) = ({y}, {z}) m is at {math.hypot(y, z):.4g} m from "
+                            f"the tunnel axis, inside the tunnel or its lining; allowed: distance > "
+                            f"{a} m (the soil outside the lining)", key=f"receivers.{i}")
     depth = np.maximum(depth, 0.0)
-    return tunnel, soil, HalfspaceCase(system, soil, green, rec[:, 0].copy(), rec[:, 1].copy(), depth)
+    return tunnel, soil, HalfspaceCase(system, soil, green, rec[:, 0].copy(), rec[:, 1].copy(), depth,
+                                       layer)
 
 
 # ------------------------------------------------------------------------------ one frequency
@@ -208,8 +225,18 @@ def _initial_modes(system, omega):
 
 
 def _solve_frequency(task):
-    """Receptance at all receivers for one frequency, with the convergence loops."""
+    """Receptance at all receivers for one frequency: directly, or full space + reflected for
+    receivers near the tunnel (:mod:`.hs_split`)."""
     case, omega, tol, line = task
+    near = split_mask(case, case.layer)
+    if not near.any():
+        return _solve_direct(case, omega, tol, line)
+    return solve_split(case, omega, tol, line, near, _solve_direct)
+
+
+def _solve_direct(case, omega, tol, line, base=0.0):
+    """Receptance through the kernels of ``case.green``, with the convergence loops; the
+    tolerance is relative to ``|u + base|``."""
     system = case.system
     rec_depths, rd_index = np.unique(np.round(case.depth, 9), return_inverse=True)
     x = np.zeros_like(case.x) if line else case.x
@@ -245,7 +272,7 @@ def _solve_frequency(task):
                 extra = range(n_max - 3, n_max + 1) if refine == 1 else ()
                 circle = circle_forces(q, system.a_soil, n_pts, modes=extra)
                 u, err = synth(Q, circle.force, nodes)
-                level = np.abs(u[0])
+                level = np.abs(u[0] + base)
                 if refine > 1:
                     break
                 ok_modes = bool(np.all(mode_remainder(u[1:]) <= tol * level))
@@ -275,8 +302,9 @@ def _run(kind, tunnel, soil, receivers, freqs, tol, return_info, workers, cache_
     tunnel, soil, case = resolve_halfspace(tunnel, soil, receivers, green)
     f = _freqs(freqs)
     _check_tol(tol)
+    extra = {"near": "split"} if split_mask(case, case.layer).any() else {}
     key = cache.cache_key(kind, tunnel=case.system if isinstance(tunnel, System) else tunnel, soil=soil, receivers=np.asarray(receivers, float),
-                          freqs=f, tol=float(tol), green=green)
+                          freqs=f, tol=float(tol), green=green, **extra)
     hit = cache.load(cache_dir, kind, key)
     if hit is None:
         tasks = [(case, 2 * np.pi * fk, float(tol), kind == "hs_line") for fk in f]
@@ -310,8 +338,8 @@ def halfspace_point_receptance(tunnel, soil, receivers, freqs, *, tol=3e-3, retu
         must be > 0.
     receivers : array_like, shape (R, 3)
         (x, y, z) [m]: x along the tunnel from the load, y horizontal offset, z **up** from the
-        tunnel axis; ``z = axis_depth`` is the surface. Receivers level with the tunnel
-        (``|z| < a_soil``) are refused.
+        tunnel axis; ``z = axis_depth`` is the surface. Anywhere in the soil outside the lining
+        (distance from the axis > a_soil), level with the tunnel included; inside it is refused.
     freqs : array_like, shape (F,)
         Frequencies [Hz], > 0.
     tol : float

@@ -4,7 +4,8 @@ The vertical displacement at receiver depth z_r due to point-line forces F_j(xi)
 on the tunnel circle is, in the (xi, eta) domain (eta the transform variable of y),
 ``u(xi, eta) = sum_j [zz F_z + zx (c F_x + s F_y)]_j exp(-i eta y_j)``, ``k = |(xi, eta)|``,
 ``c = xi / k``, ``s = eta / k``, with the kernels zz, zx of :func:`metrovib.halfspace.kernels`
-(direct stiffness method; or the closed-form full space of :mod:`.fictitious`). The kernels
+(direct stiffness method; or the closed-form full space of :mod:`.fictitious`; or their
+difference, the reflected part, for receivers near the tunnel: :mod:`.hs_split`). The kernels
 depend on k only: they are tabulated in k and interpolated to the product grid by cubic splines.
 The mirrored pair of circle points (+-y_j, same depth) gives ``2 cos(eta y_j)`` for F_x, F_z and
 ``-2 i sin(eta y_j)`` for F_y, so u is even in eta (and in xi), and
@@ -57,7 +58,10 @@ def grid(case, omega, tol, refine, line=False):
 
 
 def depth_gap(case):
-    """Smallest depth difference between a receiver and the soil circle [m]."""
+    """Smallest depth difference between a receiver and the soil circle [m] (for the reflected
+    kernels: the case's ``gap``, the shortest reflected depth path)."""
+    if getattr(case, "gap", None) is not None:
+        return case.gap
     d, a = case.soil.axis_depth, case.system.a_soil
     gaps = np.where(case.depth < d, d - a - case.depth, case.depth - d - a)
     return float(max(np.min(gaps), 1e-3 * a))
@@ -93,6 +97,18 @@ def _kernel_values(case, omega, k, src_depth, rec_depths):
         dz = np.asarray(rec_depths)[:, None] - np.asarray(src_depth)[None, :]
         a, b = fullspace_kernels(case.system.soil, omega, k_eval, dz.ravel())
         return a.reshape(-1, n_rd, S), b.reshape(-1, n_rd, S)
+    zz, zx = _layered_values(case, omega, k_eval, src_depth, rec_depths)
+    if case.green == "reflected":
+        dz = np.asarray(rec_depths)[:, None] - np.asarray(src_depth)[None, :]
+        a, b = fullspace_kernels(case.system.soil, omega, k_eval, dz.ravel())
+        zz -= a.reshape(-1, n_rd, S)
+        zx -= b.reshape(-1, n_rd, S)
+    return zz, zx
+
+
+def _layered_values(case, omega, k_eval, src_depth, rec_depths):
+    """Direct-stiffness kernels zz, zx, shape (K, n_rd, S) each."""
+    n_rd, S, k = len(rec_depths), len(src_depth), k_eval
     profile = discretise(case.soil, [*src_depth, *rec_depths])
     sn = [profile.node(z) for z in src_depth]
     rn = [profile.node(z) for z in rec_depths]
