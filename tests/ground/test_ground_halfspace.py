@@ -150,8 +150,8 @@ def test_convergence_with_tolerance_and_circle_points(monkeypatch):
 def test_inputs_are_checked():
     with pytest.raises(CaseError, match="cuts the tunnel"):
         halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0, 1, h=18.0), [[0, 0, 20.0]], [10.0])
-    with pytest.raises(CaseError, match="level with the tunnel"):
-        halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 10.0, 0.0]], [10.0])
+    with pytest.raises(CaseError, match="inside the tunnel or its lining"):
+        halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 1.0, 0.0]], [10.0])
     with pytest.raises(CaseError, match="above the surface"):
         halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 0, 21.0]], [10.0])
     with pytest.raises(CaseError, match="below the surface"):
