@@ -325,6 +325,7 @@ def plot(result_file: Path = typer.Argument(..., help="result file (.nc)"),
 
 
 from . import assess as cli_assess  # noqa: E402
+from .ground import compare_ground  # noqa: E402
 from .presets import presets  # noqa: E402
 from .sweep import sweep as _sweep_cmd, sweep_plot as _sweep_plot_cmd  # noqa: E402
 
@@ -333,6 +334,7 @@ app.command()(cli_assess.report)
 app.command()(cli_assess.spectra)
 app.command("sweep")(_sweep_cmd)
 app.command("sweep-plot")(_sweep_plot_cmd)
+app.command("compare-ground")(compare_ground)
 
 
 def main():  # pragma: no cover
