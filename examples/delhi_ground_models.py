@@ -17,9 +17,13 @@ about 6 tunnel radii or more — here 16 m / 3.3 m = 4.9, so the half-space resu
 
 Run:  python examples/delhi_ground_models.py           (1.5 s of passage, up to 63 Hz: minutes)
       python examples/delhi_ground_models.py --quick   (0.6 s, one receiver, up to 45 Hz: a smoke test)
+      python examples/delhi_ground_models.py --report ground.html   (also the side-by-side report)
 
 Prints the free-field one-third-octave velocity levels [VdB re 1 micro-inch/s] in the 31.5-50 Hz
-bands for each model side by side.
+bands for each model side by side; ``--report FILE`` writes the HTML comparison (FTA levels at the
+building offsets per model, figure + table; :mod:`metrovib.report.ground_comparison`). The same
+from the command line, for a saved run and one ground file per model:
+``metrovib compare-ground OUT.nc full.toml half.toml layered.toml -o ground.html``.
 """
 
 from __future__ import annotations
@@ -54,7 +58,7 @@ def ground_with(case, soil) -> GroundSpec:
     return metrovib.case_from_dict(data, case.base_dir).ground
 
 
-def main(quick: bool = False) -> dict:
+def main(quick: bool = False, report=None) -> dict:
     case = metrovib.load_case(HERE / "delhi_receivers.toml")
     r = case.run
     changes = {"run.x_end": r.x_start + (0.6 if quick else 1.5) * r.speed, "propagation.fmax": 45.0 if quick else 63.0,
@@ -63,9 +67,10 @@ def main(quick: bool = False) -> dict:
         changes["receivers"] = case.to_dict()["receivers"][:1]
     case = case.updated(changes)
     res = metrovib.simulate(case)
-    levels = {}
+    levels, datasets = {}, []
     for name, soil in SOILS.items():
         out = with_receivers(res, ground_with(case, soil))
+        datasets.append((name, out.to_xarray()))
         band = list(np.round(out.coords["band"], 1)) if "band" in out.coords else None
         vdb = out["receiver_vdb"]
         levels[name] = {b: vdb[band.index(b)] for b in BANDS if band and b in band}
@@ -75,8 +80,14 @@ def main(quick: bool = False) -> dict:
     for b in (b for b in BANDS if all(b in levels[n] for n in SOILS)):
         for i, rec in enumerate(names):
             print(f"{b:8.1f}  {rec:>8s}  " + "  ".join(f"{levels[n][b][i]:12.1f}" for n in SOILS))
+    if report is not None:
+        from metrovib.report.ground_comparison import ground_comparison_html
+
+        Path(report).write_text(ground_comparison_html(datasets, source="delhi_receivers.toml"), encoding="utf-8")
+        print(f"wrote {report}")
     return levels
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    out = sys.argv[sys.argv.index("--report") + 1] if "--report" in sys.argv else None
+    main(quick="--quick" in sys.argv, report=out)

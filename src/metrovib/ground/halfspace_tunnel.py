@@ -33,8 +33,8 @@ axis depth     10 Hz       40 Hz
 ``axis_depth ~ 13 a`` below 0.3 dB at all frequencies; for ``axis_depth <= 4 a`` the reflected
 wave at the crown is as strong as the direct one at low frequency and the result is an estimate
 (several dB). Use it for ``axis_depth >= 6 a`` (twice a diameter of cover and more), the range
-of deep bored metro tunnels. It is exact without a scatterer (a soil "tunnel": tested against
-the layered point-force solution). The statics check (0.5 Hz, surface above the axis,
+of deep bored metro tunnels (around the whole tunnel: ``docs/ground.md``). It is exact without
+a scatterer (a soil "tunnel": tested against the layered point-force solution). The statics check (0.5 Hz, surface above the axis,
 half-space / full space -> Mindlin / Kelvin = 3 - 2 nu) holds to 0.7 % at ``axis_depth = 6.7 a``.
 
 Why not :func:`metrovib.halfspace.transfer_2p5d` per xi: its adaptive xi_y integral per source

@@ -37,7 +37,15 @@ SPLIT_GAP = 1.0          # split receivers whose depth gap to the circle is belo
 
 
 def layer_bounds(soil, layer):
-    """Top and bottom depth [m] of layer ``layer`` (bottom ``inf`` for the half-space)."""
+    """Top and bottom depth [m] of layer ``layer`` (bottom ``inf`` for the half-space).
+
+    Parameters
+    ----------
+    soil : LayeredSoilParams
+        The layered soil (thicknesses [m]).
+    layer : int
+        Layer index [-], 0 at the surface.
+    """
     iface = soil.interfaces
     top = float(iface[layer])
     bot = float(iface[layer + 1]) if layer + 1 < iface.size else np.inf
@@ -46,7 +54,15 @@ def layer_bounds(soil, layer):
 
 def split_mask(case, layer):
     """Receivers computed as full space + reflected: in the tunnel layer and closer than
-    ``SPLIT_GAP a_soil`` in depth to the circle (negative gaps: level with the tunnel)."""
+    ``SPLIT_GAP a_soil`` in depth to the circle (negative gaps: level with the tunnel).
+
+    Parameters
+    ----------
+    case : HalfspaceCase
+        Receivers (depths [m]) and the system (``a_soil`` [m]).
+    layer : int
+        Index of the tunnel layer [-].
+    """
     d, a = case.soil.axis_depth, case.system.a_soil
     gaps = np.where(case.depth < d, d - a - case.depth, case.depth - d - a)
     top, bot = layer_bounds(case.soil, layer)
@@ -56,7 +72,15 @@ def split_mask(case, layer):
 
 def reflection_gap(case, layer):
     """Shortest depth path [m] from the circle to a receiver via the top or bottom of the tunnel
-    layer (the decay length of the reflected kernels); at least ``1e-3 a_soil``."""
+    layer (the decay length of the reflected kernels); at least ``1e-3 a_soil``.
+
+    Parameters
+    ----------
+    case : HalfspaceCase
+        The receivers to split (depths [m]).
+    layer : int
+        Index of the tunnel layer [-].
+    """
     d, a = case.soil.axis_depth, case.system.a_soil
     top, bot = layer_bounds(case.soil, layer)
     g = (case.depth - top) + (d - a - top)

@@ -45,7 +45,13 @@ def _check(results):
 
 
 def soil_summary(ds) -> str:
-    """One line describing the soil a receiver dataset was propagated with."""
+    """One line describing the soil a receiver dataset was propagated with.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Receiver dataset with the ``ground`` attribute (TOML; speeds [m/s], depths [m]).
+    """
     soil = tomllib.loads(ds.attrs.get("ground", "")).get("soil", {}) if ds.attrs.get("ground") else {}
     def speed(x):
         from ..ground.params import soil_params
@@ -64,7 +70,15 @@ def soil_summary(ds) -> str:
 
 
 def fig_ground_levels(plt, results):
-    """FTA free-field and floor levels [VdB] of every receiver, one line per ground model."""
+    """FTA free-field and floor levels [VdB] of every receiver, one line per ground model.
+
+    Parameters
+    ----------
+    plt : module
+        The pyplot of :func:`~metrovib.report.style.styled`.
+    results : list of (str, xarray.Dataset)
+        Label and receiver dataset (levels [VdB]) of each model.
+    """
     names = _names(results[0][1])
     x = np.arange(len(names))
     fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.4), sharey=True, constrained_layout=True)
@@ -81,7 +95,15 @@ def fig_ground_levels(plt, results):
 
 
 def fig_ground_spectra(plt, results):
-    """One-third-octave free-field velocity levels at each receiver, one line per ground model."""
+    """One-third-octave free-field velocity levels at each receiver, one line per ground model.
+
+    Parameters
+    ----------
+    plt : module
+        The pyplot of :func:`~metrovib.report.style.styled`.
+    results : list of (str, xarray.Dataset)
+        Label and receiver dataset (band levels [VdB]) of each model.
+    """
     names = _names(results[0][1])
     bands = results[0][1]["band"].values
     ncol = min(len(names), 3)
