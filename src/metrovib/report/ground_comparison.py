@@ -187,8 +187,10 @@ def ground_comparison_html(results, source: str = "") -> str:
              f"converged</th></tr></thead><tbody>{models}</tbody></table>",
              "<p>The same run (the same force entering the tunnel, up to each model's own substructure "
              "correction) propagated through each ground model to the same receivers. The half-space "
-             "models neglect the surface's back-scattering onto the tunnel (fictitious-force method): "
-             "an estimate for axis depths below about 6 tunnel radii.</p>",
+             "models neglect the surface's back-scattering onto the tunnel (fictitious-force method); "
+             "the error this makes falls with depth and frequency: below 0.5 dB for axis depths of 10 "
+             "tunnel radii and more, below 0.35 dB from 40 Hz at 5 radii (up to 3 dB at 10 Hz), several "
+             "dB at 3 radii and less (docs/ground.md).</p>",
              "<h2>Levels at the receivers</h2>", _table(results), *blocks]
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
             f"<title>metrovib ground comparison — {name}</title><style>{_CSS}</style></head><body><main>"
