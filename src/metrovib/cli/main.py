@@ -23,6 +23,21 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="metrovib: metro train-induced vibration, vehicle-track interaction in time.")
 
 
+def _print_version(value: bool):
+    """Print ``metrovib X.Y.Z`` (the installed distribution's version) and exit."""
+    if value:
+        from .. import __version__
+
+        typer.echo(f"metrovib {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                       help="print the version and exit")):
+    pass
+
+
 def _load(path: Path):
     try:
         return load_case(path)
@@ -42,7 +57,7 @@ def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
         cache_dir: Optional[Path] = typer.Option(None, "--cache", help="transfer-function cache folder "
                                                  "(default $METROVIB_CACHE or ~/.cache/metrovib/ground)"),
         no_cache: bool = typer.Option(False, "--no-cache", help="do not read or write the transfer-function cache")):
-    """Run a case and write its result file (with the receivers when the case has [tunnel] and [soil])."""
+    r"""Run a case and write its result file (with the receivers when the case has \[tunnel] and \[soil])."""
     from ..simulate import simulate
 
     case = _load(case_file)
@@ -86,8 +101,8 @@ def _with_receivers(result, case, workers, cache_dir, no_cache):
 
 @app.command()
 def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of a finished run"),
-              ground_file: Path = typer.Argument(..., help="GROUND.toml: [tunnel], [soil], [[receivers]], "
-                                                            "optional [propagation]"),
+              ground_file: Path = typer.Argument(..., help="GROUND.toml: \\[tunnel], \\[soil], \\[\\[receivers]], "
+                                                            "optional \\[propagation]"),
               output: Path = typer.Option(..., "-o", "--output", help="receiver file (.nc)"),
               workers: int = typer.Option(1, "--workers", help="processes over frequencies"),
               dask: Optional[str] = typer.Option(None, "--dask", help="Dask scheduler address, or 'local' for a "
