@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
     "Params", "BeamSection", "SpringDashpot", "DiscreteSupport", "Rayleigh", "Slab3Params", "BeamTrackParams",
-    "SlabSection", "MassSection", "BallastSection", "SectionOverride", "TrackSection", "AbsorbingParams",
+    "SlabSection", "MassSection", "BallastSection", "TrackSection", "AbsorbingParams",
     "FloatingSlabParams", "BallastedParams",
     "QuarterCarParams", "MovingForceParams", "HertzParams", "LinearParams", "NoIrregularityParams",
     "FRAParams", "ProfileParams", "NewmarkParams", "RunParams", "ProbeParams", "OutputParams",

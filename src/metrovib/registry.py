@@ -21,27 +21,25 @@ The contract of every kind
     A callable with the kind's signature below; it must be deterministic (workers rebuild the
     model from the resolved case) and must not keep state between calls.
 
-=============== ==================================== ============================================
-kind            builder signature                    returns (invariants checked on every build)
-=============== ==================================== ============================================
-``track``       ``build(params)``                    a :class:`metrovib.track.TrackSystem`: square
-                                                     symmetric M, C, K of one size; its
-                                                     ``contact_layer`` is one of its layers
-``vehicle``     ``build(params)``                    :class:`metrovib.vehicle.VehicleSystem`:
-                                                     square M, C, K; one DOF per wheel (or
-                                                     prescribed forces); offsets >= 0
-``contact``     ``build(params)``                    :class:`metrovib.contact.ContactLaw`:
-                                                     coefficient > 0, exponent >= 1
-``irregularity`` ``build(params, ctx)``               a track source ``r(x)``: callable on an array of
-                                                     positions [m], elevations [m] (+ upward) of
-                                                     the same shape; or a wheel source
-                                                     (``kind == "wheel"``, :mod:`metrovib.
-                                                     excitation`); ``ctx`` is an
-                                                     :class:`~metrovib.irregularity.
-                                                     IrregularityContext`
-``propagation`` ``build(params)``                    an object with ``point_receptance(receivers,
-                                                     freqs)`` -> complex (n_freq, n_receiver) [m/N]
-=============== ==================================== ============================================
+================ ======================= =====================================================
+kind             builder signature       returns (invariants checked on every build)
+================ ======================= =====================================================
+``track``        ``build(params)``       a :class:`metrovib.track.TrackSystem`: square
+                                         symmetric M, C, K of one size; its ``contact_layer``
+                                         is one of its layers
+``vehicle``      ``build(params)``       :class:`metrovib.vehicle.VehicleSystem`: square
+                                         M, C, K; one DOF per wheel (or prescribed forces);
+                                         offsets >= 0
+``contact``      ``build(params)``       :class:`metrovib.contact.ContactLaw`:
+                                         coefficient > 0, exponent >= 1
+``irregularity`` ``build(params, ctx)``  a track source ``r(x)``: callable on an array of
+                                         positions [m], elevations [m] (+ upward) of the
+                                         same shape; or a wheel source (``kind == "wheel"``,
+                                         :mod:`metrovib.excitation`); ``ctx`` is an
+                                         :class:`~metrovib.irregularity.IrregularityContext`
+``propagation``  ``build(params)``       an object with ``point_receptance(receivers,
+                                         freqs)`` -> complex (n_freq, n_receiver) [m/N]
+================ ======================= =====================================================
 
 :meth:`Registry.register` checks the schema and the builder's signature when a model is
 registered, refuses to replace a registered model unless ``replace=True`` is given, and

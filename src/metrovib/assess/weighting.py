@@ -218,7 +218,7 @@ def weighted_acceleration_wk(a, fs, method="iir"):
 
     ``method="iir"`` (default, causal like a meter): bilinear transform of the analog filter
     with every corner frequency pre-warped (``w -> 2 fs tan(w / (2 fs))``), run as SOS from
-    rest; needs fs > 2 f2 = 200 Hz. Gain error vs. |H| for 1-80 Hz: < 0.002 dB at fs = 10 kHz,
+    rest; needs fs > 2 f2 = 200 Hz. Gain error vs. ``|H|`` for 1-80 Hz: < 0.002 dB at fs = 10 kHz,
     < 0.13 dB at 1 kHz, 0.5 dB at 500 Hz (use "fft" below 1 kHz). The output starts with the
     transient of the 0.4 Hz high-pass (time constant ~0.6 s).
     ``method="fft"``: multiply rfft(a) by H(f) exactly at each bin (circular).

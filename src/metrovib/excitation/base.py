@@ -46,8 +46,8 @@ class TrackSource:
 
     ``extent`` is the x range [m] outside which r = 0 (None: the profile is everywhere, e.g. a
     random spectrum); ``feature_length`` is the shortest feature [m] (the shortest wavelength of a
-    spectrum, the length of a dip, ...); ``curvature`` is the largest |r''| [1/m] (None if not
-    known), used to warn when a wheel of radius R cannot follow the profile (|r''| > 1/R).
+    spectrum, the length of a dip, ...); ``curvature`` is the largest ``|r''|`` [1/m] (None if not
+    known), used to warn when a wheel of radius R cannot follow the profile (``|r''| > 1/R``).
     """
 
     kind: ClassVar[Literal["track"]] = "track"

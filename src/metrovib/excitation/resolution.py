@@ -33,7 +33,7 @@ def defect_resolution(source, speed: float, dt: float, element_length: float,
     ----------
     source : a track or wheel source (``feature_length`` [m], ``name``; see :mod:`.base`).
     speed : vehicle speed v [m/s]; dt : time step [s]; element_length : rail element length [m].
-    wheel_radius : optional [m]; for track sources with a known curvature, warns when |r''| > 1/R
+    wheel_radius : optional [m]; for track sources with a known curvature, warns when ``|r''| > 1/R``
         (the wheel bridges the dip instead of following it).
 
     Returns

@@ -81,7 +81,7 @@ def new_flat_depth(length: float, radius: float) -> float:
 
 
 def new_flat_drop(u, length: float, radius: float):
-    """Equivalent irregularity r(u) = -(R - R cos(beta - |u|/R)) [m] of a new flat, u [m] from its centre.
+    """Equivalent irregularity ``r(u) = -(R - R cos(beta - |u|/R))`` [m] of a new flat, u [m] from its centre.
 
     Parameters
     ----------
@@ -104,7 +104,7 @@ def rounded_flat_depth(length: float, radius: float) -> float:
 
 
 def rounded_flat_profile(u, length: float, depth: float):
-    """Haversine r(u) = -(d/2)(1 + cos(2 pi u/L)) for |u| <= L/2, else 0 [m]."""
+    """Haversine ``r(u) = -(d/2)(1 + cos(2 pi u/L))`` for ``|u| <= L/2``, else 0 [m]."""
     u = np.asarray(u, dtype=float)
     return np.where(np.abs(u) <= 0.5 * length, -0.5 * depth * (1 + np.cos(2 * np.pi * u / length)), 0.0)
 

@@ -11,13 +11,18 @@ y horizontal offset from the axis, z vertical **up** from the axis; the invert i
 
 Public API
 ----------
-point_receptance, line_receptance : transfer functions at receivers (frequency domain)
-halfspace_point_receptance, halfspace_line_receptance : the tunnel in a layered half-space
-    (fictitious-force method, :mod:`.halfspace_tunnel`)
-receiver_response : receiver histories from a time-domain ground-force record
-line_transfer_mobility, force_density, building_adjustment, velocity_levels : FTA quantities
-stokes, kelvin : full-space Green's functions (references)
-TunnelParams, SoilParams : the validated schemas
+point_receptance, line_receptance
+    transfer functions at receivers (frequency domain)
+halfspace_point_receptance, halfspace_line_receptance
+    the tunnel in a layered half-space (fictitious-force method, :mod:`.halfspace_tunnel`)
+receiver_response
+    receiver histories from a time-domain ground-force record
+line_transfer_mobility, force_density, building_adjustment, velocity_levels
+    FTA quantities
+stokes, kelvin
+    full-space Green's functions (references)
+TunnelParams, SoilParams
+    the validated schemas
 """
 
 from .coupled import System

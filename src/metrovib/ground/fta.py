@@ -65,7 +65,7 @@ def band_lines(bands, lines_per_band=5):
     Returns
     -------
     ndarray, shape (n_bands, lines_per_band)
-        [Hz]; the mean over a row approximates the band average of a smooth |H|^2.
+        [Hz]; the mean over a row approximates the band average of a smooth ``|H|^2``.
     """
     bands = np.asarray(bands, dtype=float)
     m = int(lines_per_band)

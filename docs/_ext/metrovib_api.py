@@ -1,0 +1,132 @@
+"""Generate the API reference pages (``docs/api/``) from the packages' ``__all__`` at build time.
+
+Each module of :data:`GROUPS` gets a page: its docstring, a summary table of every name in its
+``__all__`` and the full entry of each name whose home it is. A name's home is the module that
+defines it when that module has a page, else the deepest listed module that exports it; every
+other page links to the home, so nothing is described twice.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from pathlib import Path
+
+#: (section title, modules) of the reference, in reading order.
+GROUPS = [
+    ("The package", ["metrovib"]),
+    ("Cases, results and errors", ["metrovib.config", "metrovib.params", "metrovib.presets", "metrovib.results",
+                                   "metrovib.errors", "metrovib.schema_doc"]),
+    ("Running", ["metrovib.simulate", "metrovib.ensemble", "metrovib.model", "metrovib.engine"]),
+    ("Track, vehicle and contact", ["metrovib.beam", "metrovib.track", "metrovib.track_forms",
+                                    "metrovib.track_checks", "metrovib.static", "metrovib.vehicle",
+                                    "metrovib.vehicles_full", "metrovib.contact", "metrovib.observers",
+                                    "metrovib.receptance"]),
+    ("Excitation", ["metrovib.irregularity", "metrovib.roughness", "metrovib.excitation"]),
+    ("Ground vibration", ["metrovib.receivers", "metrovib.propagation", "metrovib.ground", "metrovib.halfspace"]),
+    ("Assessment and reports", ["metrovib.assess", "metrovib.assess.assessment", "metrovib.assess.metrics",
+                                "metrovib.report.html", "metrovib.report.insertion_loss"]),
+    ("Parameter studies", ["metrovib.sweep"]),
+    ("Extending", ["metrovib.registry", "metrovib.plugins"]),
+]
+MODULES = [m for _, mods in GROUPS for m in mods]
+
+
+def _public(mod) -> list[str]:
+    names = getattr(mod, "__all__", None)
+    if names is None:
+        raise RuntimeError(f"{mod.__name__} has no __all__; the API reference lists __all__ only")
+    return [n for n in names if not n.startswith("_")]
+
+
+def homes() -> dict[tuple[int, str], str]:
+    """(id(object), name) -> the module whose page describes it."""
+    mods = {m: importlib.import_module(m) for m in MODULES}
+    out: dict[tuple[int, str], str] = {}
+    for name in MODULES:
+        for attr in _public(mods[name]):
+            obj = getattr(mods[name], attr)
+            key = (id(obj), attr)
+            if key in out:
+                continue
+            defined = getattr(obj, "__module__", None) if (inspect.isclass(obj) or callable(obj)) else None
+            if defined in mods and attr in _public(mods[defined]):
+                out[key] = defined
+            else:
+                exporters = [m for m in MODULES if attr in _public(mods[m]) and getattr(mods[m], attr) is obj]
+                out[key] = max(exporters, key=lambda m: m.count("."))
+    return out
+
+
+def _directive(obj) -> str:
+    if inspect.isclass(obj):
+        return "autoexception" if issubclass(obj, BaseException) else "autoclass"
+    if inspect.isfunction(obj) or inspect.isbuiltin(obj) or hasattr(obj, "py_func"):
+        return "autofunction"
+    return "autodata"
+
+
+def _relative(home: str, current: str) -> str:
+    """The prefix naming ``home`` from inside ``current`` (autosummary resolves it there)."""
+    if home == current:
+        return ""
+    if home.startswith(current + "."):
+        return home[len(current) + 1:] + "."
+    return home + "."
+
+
+def module_page(name: str, home: dict[tuple[int, str], str]) -> str:
+    """reST of one module's page."""
+    mod = importlib.import_module(name)
+    lines = [f"``{name}``", "=" * (len(name) + 4), "", f".. automodule:: {name}", "   :no-members:", "",
+             f".. currentmodule:: {name}", ""]
+    names = _public(mod)
+    if names:
+        lines += [".. autosummary::", "   :nosignatures:", ""]
+        lines += [f"   ~{_relative(home[(id(getattr(mod, n)), n)], name)}{n}" for n in names]
+        lines += [""]
+    for n in names:
+        obj = getattr(mod, n)
+        if home[(id(obj), n)] != name:
+            continue
+        d = _directive(obj)
+        lines += [f".. {d}:: {n}"]
+        if d == "autoclass":
+            lines += ["   :members:", "   :show-inheritance:"]
+        if d == "autodata":
+            lines += ["   :no-value:"]
+        lines += [""]
+    return "\n".join(lines) + "\n"
+
+
+def index_page() -> str:
+    lines = ["API reference", "=============", "",
+             "Every public name: the names each module lists in its ``__all__``. ``import metrovib`` gives "
+             "the common entry points (:func:`metrovib.load_case`, :func:`metrovib.simulate`, "
+             ":func:`metrovib.open_result`); the rest live in their modules. Units are SI throughout.", ""]
+    for title, mods in GROUPS:
+        lines += [title, "-" * len(title), "", ".. toctree::", "   :maxdepth: 1", ""]
+        lines += [f"   {m}" for m in mods] + [""]
+    return "\n".join(lines)
+
+
+def _write(path: Path, text: str) -> None:
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        path.write_text(text, encoding="utf-8")
+
+
+def generate(app) -> None:
+    out = Path(app.srcdir) / "api"
+    out.mkdir(exist_ok=True)
+    home = homes()
+    _write(out / "index.rst", index_page())
+    for name in MODULES:
+        _write(out / f"{name}.rst", module_page(name, home))
+    stale = {p.stem for p in out.glob("*.rst")} - set(MODULES) - {"index"}
+    for s in stale:
+        (out / f"{s}.rst").unlink()
+
+
+def setup(app):
+    app.connect("builder-inited", generate)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
