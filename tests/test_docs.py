@@ -20,3 +20,22 @@ def test_extending_guide_carries_the_plugin_that_the_tests_run():
     plugin = (Path(__file__).parent / "plugin_pkg" / "mv_userplug.py").read_text(encoding="utf-8")
     assert plugin in guide
     assert len(plugin.splitlines()) < 100
+
+
+def test_assessment_page_lists_the_criteria_the_code_applies():
+    """docs/assessment.md shows the FTA criteria, GB 10070 limits and FTA building losses of the code."""
+    import re
+
+    from metrovib.assess import FTA_CRITERIA_VDB, GB10070_LIMITS_DB
+    from metrovib.ground import BUILDINGS
+
+    page = (DOC.parent / "assessment.md").read_text(encoding="utf-8").replace("\u2212", "-")
+    for category, level in FTA_CRITERIA_VDB.items():
+        row = re.search(rf"^\| {category}: [^|]+\| (\S+) \| (\S+) \|$", page, re.M)
+        assert row, f"FTA category {category} missing"
+        assert (float(row[1]), float(row[2])) == (level["frequent"], level["infrequent"])
+    for zone, (day, night) in GB10070_LIMITS_DB.items():
+        assert re.search(rf"\| `{zone}` \| {day:g} \| {night:g} \|$", page, re.M), zone
+    for building, loss in BUILDINGS.items():
+        assert f"| `{building}` | {loss:g} |" in page, building
+    assert len(re.findall(r"^\| `[a-z0-9_-]+` \| -?\d+ \|$", page, re.M)) == len(BUILDINGS)

@@ -127,6 +127,17 @@ def generate(app) -> None:
         (out / f"{s}.rst").unlink()
 
 
+def _no_borrowed_docstring(app, what, name, obj, options, lines):
+    """A constant without a ``#:`` comment would show its type's docstring: say what type it is instead."""
+    if what not in ("data", "attribute"):
+        return
+    kind = type(obj)
+    doc = kind.__dict__.get("__doc__")
+    if lines and isinstance(doc, str) and doc.strip() and lines[0].strip() == inspect.cleandoc(doc).splitlines()[0]:
+        lines[:] = [] if kind.__module__ == "builtins" else [f"A :class:`~{kind.__module__}.{kind.__qualname__}`."]
+
+
 def setup(app):
     app.connect("builder-inited", generate)
+    app.connect("autodoc-process-docstring", _no_borrowed_docstring, priority=400)  # before numpydoc
     return {"parallel_read_safe": True, "parallel_write_safe": True}
