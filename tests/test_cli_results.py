@@ -373,14 +373,14 @@ def test_save_and_open_round_trip(small_result, tmp_path):
 
 
 def failing_writer(exc):
-    def write(self, path, *args, **kwargs):
+    def write(path, *args, **kwargs):
         Path(path).write_bytes(b"partial")                            # something, then the failure
         raise exc
     return write
 
 
-@pytest.mark.parametrize("suffix, target", [(".nc", "xarray.Dataset.to_netcdf"),
-                                            (".csv", "pandas.DataFrame.to_csv")])
+@pytest.mark.parametrize("suffix, target", [(".nc", "metrovib.results.write_netcdf"),
+                                            (".csv", "metrovib.results.write_csv")])
 @pytest.mark.parametrize("exc", [OSError("disk full"), KeyboardInterrupt()], ids=["oserror", "interrupt"])
 def test_save_is_atomic(small_result, tmp_path, monkeypatch, suffix, target, exc):
     monkeypatch.setattr(target, failing_writer(exc))

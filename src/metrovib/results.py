@@ -17,6 +17,7 @@ import numpy as np
 
 from .observers import OBSERVER_VARIABLES
 from .receivers import RECEIVER_VARIABLES
+from .result_files import Unsupported, write_csv, write_netcdf
 
 __all__ = ["Result", "open_result", "atomic_write"]
 
@@ -96,6 +97,15 @@ class Result:
         """An :class:`xarray.Dataset` with coordinates, units and the case in the attributes."""
         import xarray as xr
 
+        data, coords, attrs = self.layout()
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def layout(self) -> tuple[dict, dict, dict]:
+        """``(data, coords, attrs)``: the arguments of ``xarray.Dataset`` for this result.
+
+        Variables and coordinates are ``(dims, array, attrs)`` tuples (units and long names in the
+        attributes); :meth:`to_xarray` and the NetCDF writer both start from here.
+        """
         from . import __version__
 
         coords = {
@@ -121,12 +131,16 @@ class Result:
         attrs = {"metrovib_version": __version__, "case": self.case_toml, "name": self.name}
         attrs.update({f"counter_{k}": v for k, v in self.counters.items()})
         attrs.update(self.attrs)
-        return xr.Dataset(data, coords=coords, attrs=attrs)
+        return data, coords, attrs
 
     def to_pandas(self):
         """Wide table of every series: one row per output time, columns ``name_w0``, ``name_p0``..."""
         import pandas as pd
 
+        return pd.DataFrame(self.columns())
+
+    def columns(self) -> dict:
+        """The columns of :meth:`to_pandas` and of the CSV file (name -> 1-D array)."""
         cols = {"time": self.time}
         for k, arr in self.series.items():
             if k not in VARIABLES or VARIABLES[k][0][0] != "time" or VARIABLES[k][0][1:] == ("x_node",):
@@ -142,7 +156,7 @@ class Result:
             tag = {"wheel": "w", "probe": "p", "vehicle_dof": "", "receiver": ""}[dim]
             for j, lab in enumerate(labels):
                 cols[f"{k}_{tag}{lab}"] = arr[:, j]
-        return pd.DataFrame(cols)
+        return cols
 
     def plot(self) -> dict:
         """The paper's figures of this result (:func:`metrovib.report.plots.paper_figures`) as
@@ -156,14 +170,28 @@ class Result:
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix == ".nc":
-            ds = self.to_xarray()
-            atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4"))
+            atomic_write(path, lambda tmp: self._write_netcdf(tmp))
         elif suffix == ".csv":
-            df = self.to_pandas()
-            atomic_write(path, lambda tmp: df.to_csv(tmp, index=False, float_format="%.9g"))
+            atomic_write(path, lambda tmp: self._write_csv(tmp))
         else:
             raise ValueError(f"result path {str(path)!r}: unknown suffix {path.suffix!r}; allowed: .nc, .csv")
         return path
+
+
+    def _write_netcdf(self, tmp) -> None:
+        """The NetCDF file, written by :func:`metrovib.result_files.write_netcdf` (no xarray);
+        through xarray when the result holds something that writer does not handle."""
+        try:
+            write_netcdf(tmp, *self.layout())
+        except Unsupported:
+            self.to_xarray().to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+
+    def _write_csv(self, tmp) -> None:
+        """The CSV file, written by :func:`metrovib.result_files.write_csv` (no pandas)."""
+        try:
+            write_csv(tmp, self.columns())
+        except Unsupported:
+            self.to_pandas().to_csv(tmp, index=False, float_format="%.9g")
 
 
 def atomic_write(path: Path, write) -> None:

@@ -56,8 +56,9 @@ def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     with _progress(quiet) as bar:
         task = bar.add_task(f"{case.name or case_file.stem}", total=None)
         try:
-            result = simulate(case, engine=engine,
-                              progress=lambda done, total: bar.update(task, completed=done, total=total))
+            with _compile_notice(bar, task):
+                result = simulate(case, engine=engine,
+                                  progress=lambda done, total: bar.update(task, completed=done, total=total))
         except SimulationError as exc:
             fail(exc, 1)
     if case.ground is not None:
@@ -139,6 +140,23 @@ def _progress(quiet):
                     TimeElapsedColumn(), TimeRemainingColumn(), console=err, disable=quiet, transient=True)
 
 
+def _compile_notice(bar, task):
+    """While the kernels compile (a numba cache miss: the first run only), say so in the progress
+    bar; afterwards print one line with the compile time."""
+    from ..engine.jit import COMPILE_MESSAGE, watch_compilation
+
+    description = next(t.description for t in bar.tasks if t.id == task)
+
+    def start():
+        bar.update(task, description=f"{COMPILE_MESSAGE}…")
+
+    def end(seconds):
+        bar.update(task, description=description)
+        err.print(f"{COMPILE_MESSAGE}… done in {seconds:.1f} s", highlight=False)
+
+    return watch_compilation(start, end)
+
+
 def _run_seeds(case, case_file, output, seeds_text, csv, quiet):
     """``run --seeds``: an ensemble, one result file per seed and a table of statistics."""
     from ..ensemble import parse_seeds, simulate_ensemble
@@ -151,7 +169,8 @@ def _run_seeds(case, case_file, output, seeds_text, csv, quiet):
             fail(f"--{exc}", 2)
         with _progress(quiet) as bar:
             task = bar.add_task(f"{case.name or case_file.stem} x{len(seeds)}", total=len(seeds))
-            results = simulate_ensemble(case, seeds, progress=lambda d, n: bar.update(task, completed=d))
+            with _compile_notice(bar, task):
+                results = simulate_ensemble(case, seeds, progress=lambda d, n: bar.update(task, completed=d))
     except CaseError as exc:
         fail(exc, 2)
     except SimulationError as exc:
