@@ -96,6 +96,10 @@ def main(argv=None):
     ap.add_argument("--no-ensembles", action="store_true", help="skip the ensemble series")
     ap.add_argument("--no-forms", action="store_true", help="skip the track-form series")
     ap.add_argument("--only-forms", action="store_true", help="only the paper 40 m/s case and the track forms")
+    ap.add_argument("--only-ensembles", action="store_true", help="only the paper 40 m/s case and the ensembles")
+    ap.add_argument("--stacked-outputs", action="store_true",
+                    help="also time the ensembles the way before 2026-12-16: member outputs stacked into one "
+                         "block before the loop and copied back after it")
     args = ap.parse_args(argv)
     repeat = 1 if args.quick else args.repeat
     ref_steps = 1000 if args.quick else args.ref_steps
@@ -109,7 +113,10 @@ def main(argv=None):
     rows = []
     if args.only_forms:
         args.no_lengths = args.no_ensembles = True
-    for name, case in (("paper 40 m/s", p40),) + ((("paper 10 m/s", p10),) if not args.only_forms else ()):
+    if args.only_ensembles:
+        args.no_lengths = args.no_forms = True
+    one = args.only_forms or args.only_ensembles
+    for name, case in (("paper 40 m/s", p40),) + ((("paper 10 m/s", p10),) if not one else ()):
         model = build_model(case)
         fl = floor_time(model, repeat)
         wall, res = best_of(lambda: metrovib.simulate(case), repeat)
@@ -137,6 +144,14 @@ def main(argv=None):
             seeds = list(range(1, n_real + 1))
             wall, _ = best_of(lambda: metrovib.simulate_ensemble(p40, seeds), 1 if n_real > 8 else repeat)
             rows.append(row(f"ensemble x{n_real}", model, n_real, wall, fl))
+            if args.stacked_outputs and n_real >= metrovib.ensemble.MIN_MULTI:
+                block = metrovib.ensemble.output_block
+                metrovib.ensemble.output_block = lambda outs: outs       # stacked and copied back
+                try:
+                    wall, _ = best_of(lambda: metrovib.simulate_ensemble(p40, seeds), 1)
+                finally:
+                    metrovib.ensemble.output_block = block
+                rows.append(row(f"ensemble x{n_real}, stacked outputs", model, n_real, wall, fl))
     print()
     head = ("case", "DOF", "wheels", "real.", "steps", "wall [s]", "steps/s", "x floor", "x scipy")
     print("| " + " | ".join(head) + " |")

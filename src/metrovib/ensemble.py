@@ -11,6 +11,7 @@ import time as _time
 
 from .config import Case
 from .engine import EngineFailure, run_compiled, run_compiled_ensemble
+from .engine.driver import output_block
 from .errors import CaseError
 from .model import build_model
 from .results import Result
@@ -91,6 +92,7 @@ def simulate_ensemble(case: Case, seeds, *, block: int = BLOCK, progress=None) -
         outs = [initial_outputs(m) for m in models]
         try:
             if len(models) >= MIN_MULTI:
+                outs = output_block(outs)
                 counters = run_compiled_ensemble([m.kernel for m in models], outs)
             else:
                 counters = []

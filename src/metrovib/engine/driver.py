@@ -17,7 +17,7 @@ from .kernel import STATUS_NONFINITE, STATUS_NOT_POSITIVE_DEFINITE, ensemble_loo
 from .newmark import NewmarkCoefficients, effective_matrix
 from .records import Band, KernelInput, Series, State, VehicleStep, validate
 
-__all__ = ["Prepared", "prepare", "run_compiled", "run_compiled_ensemble", "EngineFailure",
+__all__ = ["Prepared", "prepare", "run_compiled", "run_compiled_ensemble", "output_block", "EngineFailure",
            "CHUNK"]
 
 #: steps per compiled call (progress granularity)
@@ -120,12 +120,47 @@ def run_compiled(k: KernelInput, out: Series, progress=None, prepared: Prepared 
     return ks.counters_dict(counters, pmax, pmin, k.n_steps)
 
 
+def output_block(outs) -> list[Series]:
+    """``outs`` (one :class:`Series` per realisation, row 0 set) as rows of one ``[R, ...]`` block.
+
+    The block is allocated with zeros (pages are touched only where written) and gets row 0 of
+    every realisation; the returned Series are views ``block[r]``, which
+    :func:`run_compiled_ensemble` fills in place (no stacking, no copy back).
+
+    Parameters
+    ----------
+    outs : list of Series
+        One per realisation, all of the same shapes (outputs in SI units, row 0 the static state).
+    """
+    R = len(outs)
+    blocks = []
+    for i in range(len(Series._fields)):
+        b = np.zeros((R,) + outs[0][i].shape)
+        for r, o in enumerate(outs):
+            b[r, :1] = o[i][:1]
+        blocks.append(b)
+    return [Series(*(b[r] for b in blocks)) for r in range(R)]
+
+
+def _block_of(outs):
+    """The ``[R, ...]`` block whose rows ``outs`` are (:func:`output_block`), or None."""
+    blocks = []
+    for i in range(len(Series._fields)):
+        b = outs[0][i].base
+        if not (isinstance(b, np.ndarray) and b.flags.c_contiguous and b.shape == (len(outs),) + outs[0][i].shape
+                and all(o[i].base is b and o[i].ctypes.data == b[r].ctypes.data for r, o in enumerate(outs))):
+            return None
+        blocks.append(b)
+    return Series(*blocks)
+
+
 def run_compiled_ensemble(inputs, outs, progress=None) -> list[dict]:
     """Advance realisations ``inputs`` (same case but the irregularity) together.
 
     ``inputs[0]`` provides the shared matrices; every input brings its own irregularity
-    ``wheels.r`` and initial state. ``outs`` are the realisations' :class:`Series`. Returns one
-    counters dict per realisation.
+    ``wheels.r`` and initial state. ``outs`` are the realisations' :class:`Series`; when they
+    are the rows of one block (:func:`output_block`) the loop writes into it directly, otherwise
+    they are stacked into one and copied back. Returns one counters dict per realisation.
 
     Raises
     ------
@@ -143,16 +178,20 @@ def run_compiled_ensemble(inputs, outs, progress=None) -> list[dict]:
     wheels = base.wheels._replace(r=np.ascontiguousarray(np.stack([m.wheels.r for m in inputs])))
     counters = np.zeros((R, 4), dtype=np.int64)
     pext = np.concatenate([np.full((R, nw), -np.inf), np.full((R, nw), np.inf)], axis=1)
-    arrays = Series(*(np.ascontiguousarray(np.stack([o[i] for o in outs])) for i in range(len(Series._fields))))
+    arrays = _block_of(outs)
+    copy_back = arrays is None
+    if copy_back:
+        arrays = Series(*(np.ascontiguousarray(np.stack([o[i] for o in outs])) for i in range(len(Series._fields))))
     om = base.output
     for s0, s1 in _chunks(base.n_steps, progress):
         status, at, r = ensemble_loop(ks.band, base.layer, ks.vehicle, wheels, base.solver, om, ks.co, ks.resolve,
                                       state, arrays, counters, pext, s0, s1)
         if status:
             raise EngineFailure(status, at, r)
-    for i, o in enumerate(outs):
-        for dst, src in zip(o, arrays):
-            dst[:] = src[i]
+    if copy_back:
+        for i, o in enumerate(outs):
+            for dst, src in zip(o, arrays):
+                dst[:] = src[i]
     counters[:, 3] = counters[0, 3]
     return [ks.counters_dict(counters[i], np.max(pext[i, :nw]), np.min(pext[i, nw:]), base.n_steps)
             for i in range(R)]
