@@ -30,13 +30,17 @@ from metrovib.engine.newmark import effective_matrix
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
+#: the clock of every timing (``--cpu``: this process's CPU time, steadier on a shared machine)
+CLOCK = [time.perf_counter]
+
+
 def best_of(fn, repeat):
     times = []
     out = None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = CLOCK[0]()
         out = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(CLOCK[0]() - t0)
     return min(times), out
 
 
@@ -100,12 +104,17 @@ def main(argv=None):
     ap.add_argument("--stacked-outputs", action="store_true",
                     help="also time the ensembles the way before 2026-12-16: member outputs stacked into one "
                          "block before the loop and copied back after it")
+    ap.add_argument("--cpu", action="store_true", help="time with the process's CPU time instead of the wall "
+                    "clock (one thread: the same on an idle machine, steadier on a loaded one)")
     args = ap.parse_args(argv)
+    if args.cpu:
+        CLOCK[0] = time.process_time
     repeat = 1 if args.quick else args.repeat
     ref_steps = 1000 if args.quick else args.ref_steps
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"python {platform.python_version()}, numpy {np.__version__}, metrovib {metrovib.__version__}")
+          f"python {platform.python_version()}, numpy {np.__version__}, metrovib {metrovib.__version__}, "
+          f"clock {'CPU' if args.cpu else 'wall'}, load average {os.getloadavg()[0]:.1f}")
     p40 = metrovib.load_case(EXAMPLES / "paper_40ms.toml")
     p10 = metrovib.load_case(EXAMPLES / "paper_10ms.toml")
     metrovib.simulate(p40.updated({"run.x_end": 10.0}))              # JIT warm-up (cached)

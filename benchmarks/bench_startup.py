@@ -7,8 +7,9 @@ The first run of a fresh install compiles the numba kernels. A fresh virtualenv 
 by an empty ``NUMBA_CACHE_DIR`` (numba then neither reads nor writes ``__pycache__``): the Python
 bytecode is already compiled, so a really fresh install is slower by the bytecode compile
 (~1-2 s). Each run is a separate process ``metrovib run CASE -o OUT.nc -q`` (NetCDF and CSV);
-wall time is measured around the process, peak RSS is the process's own ``ru_maxrss``
-(``os.wait4``), the compile time is the one the command prints.
+wall time is measured around the process; CPU time (user + system) and peak RSS (``ru_maxrss``)
+are the process's own (``os.wait4``); the compile time (wall) is the one the command prints. On a
+shared machine the CPU time is the steadier figure.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ METROVIB = Path(sys.executable).with_name("metrovib")
 
 
 def run(args, env):
-    """(wall [s], peak RSS [MB], stderr) of one ``metrovib`` process."""
+    """(wall [s], CPU [s], peak RSS [MB], stderr) of one ``metrovib`` process."""
     t0 = time.perf_counter()
     with tempfile.TemporaryFile("w+") as err:
         proc = subprocess.Popen([str(METROVIB), *args], stdout=subprocess.DEVNULL, stderr=err, env=env)
@@ -39,7 +40,7 @@ def run(args, env):
         text = err.read()
     if proc.returncode:
         raise SystemExit(f"metrovib {' '.join(args)} failed:\n{text}")
-    return wall, usage.ru_maxrss / 1024, text
+    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024, text
 
 
 def main(argv=None):
@@ -52,22 +53,22 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
         out = str(Path(tmp) / "out.nc")
-        wall, rss, err = run(["run", str(args.case), "-o", out, "-q"], env)
+        wall, cpu, rss, err = run(["run", str(args.case), "-o", out, "-q"], env)
         m = re.search(r"done in (\d+\.\d) s", err)
-        rows = [("first run (empty numba cache)", wall, rss, m.group(1) + " s" if m else "not announced")]
+        rows = [("first run (empty numba cache)", wall, cpu, rss, m.group(1) + " s" if m else "not announced")]
         for label, extra in (("warm run", []), ("warm run, --no-csv", ["--no-csv"])):
             best = None
             for _ in range(args.warm):
-                wall, rss, err = run(["run", str(args.case), "-o", out, "-q", *extra], env)
+                wall, cpu, rss, err = run(["run", str(args.case), "-o", out, "-q", *extra], env)
                 if "compiling" in err:
                     raise SystemExit("a warm run compiled again: the cache is not used")
-                best = (wall, rss) if best is None or wall < best[0] else best
-            rows.append((label, best[0], best[1], "-"))
+                best = (wall, cpu, rss) if best is None or wall < best[0] else best
+            rows.append((label, *best, "-"))
     print(f"\ncase: {args.case.name}, load average after: {os.getloadavg()[0]:.1f}\n")
-    print("| run | wall [s] | peak RSS [MB] | compile (printed) |")
-    print("|---|---|---|---|")
-    for label, wall, rss, comp in rows:
-        print(f"| {label} | {wall:.2f} | {rss:.0f} | {comp} |")
+    print("| run | wall [s] | CPU [s] | peak RSS [MB] | compile (printed, wall) |")
+    print("|---|---|---|---|---|")
+    for label, wall, cpu, rss, comp in rows:
+        print(f"| {label} | {wall:.2f} | {cpu:.2f} | {rss:.0f} | {comp} |")
 
 
 if __name__ == "__main__":
