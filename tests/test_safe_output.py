@@ -208,13 +208,15 @@ def test_two_processes_writing_one_result_leave_one_complete_file(tmp_path, shor
 
 # ---------------------------------------------------------------- Ctrl-C
 def test_sigint_inside_the_write_exits_130_and_removes_what_was_written(tmp_path, short_case, monkeypatch):
-    real = xr.Dataset.to_netcdf
+    import metrovib.results as results
 
-    def interrupted_write(self, path, *args, **kw):
-        real(self, path, *args, **kw)                       # the temporary file is complete ...
+    real = results.write_netcdf
+
+    def interrupted_write(path, *args, **kw):
+        real(path, *args, **kw)                             # the temporary file is complete ...
         os.kill(os.getpid(), signal.SIGINT)                 # ... when Ctrl-C arrives
         time.sleep(5)
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", interrupted_write)
+    monkeypatch.setattr(results, "write_netcdf", interrupted_write)
     out = tmp_path / "out.nc"
     res = CliRunner().invoke(app, ["run", str(short_case[0]), "-o", str(out), "-q"])
     assert res.exit_code == 130 and flat("metrovib: interrupted: no output file was written") in flat(res.output)
@@ -222,12 +224,12 @@ def test_sigint_inside_the_write_exits_130_and_removes_what_was_written(tmp_path
 
 
 def test_sigint_during_the_csv_also_removes_the_netcdf_file(tmp_path, short_case, monkeypatch):
-    import pandas as pd
+    import metrovib.results as results
 
-    def interrupted_csv(self, path, *args, **kw):
+    def interrupted_csv(path, *args, **kw):
         Path(path).write_text("time,contact_force\n0.0,")       # a partial temporary file
         raise KeyboardInterrupt
-    monkeypatch.setattr(pd.DataFrame, "to_csv", interrupted_csv)
+    monkeypatch.setattr(results, "write_csv", interrupted_csv)
     res = CliRunner().invoke(app, ["run", str(short_case[0]), "-o", str(tmp_path / "out.nc"), "-q"])
     assert res.exit_code == 130
     assert flat("(removed the ones already written)") in flat(res.output)
