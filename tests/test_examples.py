@@ -5,7 +5,10 @@
   the prescribed forces), and the paper cases give the paper's static wheel load;
 - every sweep file ``examples/sweep_*.toml``: expands to the documented number of cases; the small
   one runs in full;
-- every script ``examples/*.py``: runs in its quick mode and prints/returns the number it is about.
+- every script ``examples/*.py``: runs in its quick mode and prints/returns the number it is about;
+- every ground file (``metrovib propagate``): validates;
+- every gallery script ``examples/gallery/plot_*.py``: run by ``tests/test_gallery.py`` (marker
+  ``gallery``), each with its own number.
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ from metrovib import sweep as ms
 from metrovib.model import build_model
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-CASES = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("sweep_"))
+#: ground files for ``metrovib propagate`` ([tunnel], [soil], [[receivers]]) -> their receivers
+GROUND_FILES = {"delhi_ground_halfspace.toml": ["y10", "y20"]}
+CASES = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("sweep_") and p.name not in GROUND_FILES)
 SWEEPS = {"sweep_small.toml": 8, "sweep_paper.toml": 400}
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 #: cases with [[receivers]] -> (receiver, FTA floor level [VdB] of a 1 s window of the passage)
@@ -34,6 +39,18 @@ def test_every_example_file_is_covered():
     assert {p.name for p in SCRIPTS} == {"delhi_band.py", "mitigation_fst.py", "delhi_ground_models.py"}
     with_receivers = {p.name for p in CASES if metrovib.load_case(p).ground is not None}
     assert with_receivers == set(RECEIVER_CASES) | {"delhi_receivers_fst.toml"}
+    from test_gallery import CHECKS
+
+    assert {p.name for p in (EXAMPLES / "gallery").glob("*.py")} == set(CHECKS)     # run by test_gallery.py
+    assert {p.parent.name for p in EXAMPLES.rglob("*.py")} <= {"examples", "gallery"}
+
+
+@pytest.mark.parametrize("name", sorted(GROUND_FILES))
+def test_ground_files_validate(name):
+    from metrovib.propagation import load_ground
+
+    ground = load_ground(EXAMPLES / name)
+    assert [r.name for r in ground.receivers] == GROUND_FILES[name]
 
 
 @pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)

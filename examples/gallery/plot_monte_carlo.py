@@ -58,6 +58,8 @@ ax.legend(ncol=3)
 # Design checks use a high percentile of the peak over many realisations, not one run's peak.
 peaks = forces.max(axis=1)
 peak_percentiles = np.percentile(peaks, [5, 50, 95])
+peak_p5, peak_p50, peak_p95 = (float(q) for q in peak_percentiles)
+static_spread = float(np.ptp(static_loads))
 print("peak force percentiles 5/50/95 [kN]:", np.round(peak_percentiles / 1e3, 2))
 fig, ax = plt.subplots(figsize=(6, 3.4), layout="constrained")
 ax.plot(np.sort(peaks) / 1e3, (np.arange(peaks.size) + 0.5) / peaks.size, "o-")

@@ -50,6 +50,8 @@ print(f"sum of static wheel loads {static_loads.sum() / 1e3:.1f} kN = g x mass o
       f"{train_weight / 1e3:.1f} kN")
 mean_over_static = forces.mean(axis=0) / static_loads
 print(f"mean force / static load per wheel: {mean_over_static.min():.4f} .. {mean_over_static.max():.4f}")
+weight_error = float(abs(static_loads.sum() / train_weight - 1.0))
+mean_load_error = float(np.abs(mean_over_static - 1.0).max())
 
 # %%
 # The HTML report
