@@ -135,7 +135,7 @@ print(f"loudest band of the wheel-rail force above 16 Hz: {loudest_band:g} Hz")
 
 fig, (ax_f, ax_b) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
 f, pxx = psd_welch(force, fs, nperseg=8192)
-ok = (f > 5) & (f < 300)
+ok = (f > 5) & (f < 200)
 ax_f.semilogy(f[ok], pxx[ok], lw=0.8)
 ax_f.axvline(p2_resilient, color="k", label=f"P2 {p2_resilient:.1f} Hz")
 for n in (1, 2, 3):
