@@ -24,7 +24,6 @@ same runs are ``metrovib run examples/paper_40ms.toml -o out/paper_40ms.nc`` fol
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 import metrovib
 from metrovib.assess.spectra import psd_welch
