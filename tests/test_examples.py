@@ -25,8 +25,7 @@ from metrovib.model import build_model
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: ground files for ``metrovib propagate`` ([tunnel], [soil], [[receivers]]) -> their receivers
-GROUND_FILES = {"delhi_ground_halfspace.toml": ["y10", "y20"],
-                "delhi_ground_rigid.toml": ["above", "y10", "y20", "y30"]}
+GROUND_FILES = {"delhi_ground_rigid.toml": ["above", "y10", "y20", "y30"]}
 CASES = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("sweep_") and p.name not in GROUND_FILES)
 SWEEPS = {"sweep_small.toml": 8, "sweep_paper.toml": 400}
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
