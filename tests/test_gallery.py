@@ -112,7 +112,7 @@ def test_gallery_script_has_a_title_a_paragraph_and_cells(path):
 @pytest.fixture(scope="module")
 def gallery_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("gallery") / "report.json"
-    env = dict(os.environ, MPLBACKEND="Agg")
+    env = dict(os.environ, MPLBACKEND="Agg", TMPDIR=str(out.parent))        # the report goes there too
     proc = subprocess.run([sys.executable, "-c", _DRIVER, str(out), *map(str, SCRIPTS)], env=env,
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-4000:]
