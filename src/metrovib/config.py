@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import numpy as np
 import tomli_w
 from pydantic import BaseModel, ValidationError
 
+from .case_checks import cross_section_errors, source_keys_of
 from .errors import CaseError
 from .params import OutputParams, RunParams
 from .receivers import ground_from_dict
@@ -233,11 +233,11 @@ def case_from_dict(data: Mapping[str, Any], base_dir=".") -> Case:
     sections["run"] = _validate(RunParams, data.get("run"), "run", errors)
     sections["output"] = _validate(OutputParams, data.get("output"), "output", errors)
     ground = ground_from_dict(data, errors, _format_errors)
+    errors += cross_section_errors(sections["track"], sections["vehicle"], sections["contact"], sources,
+                                   sections["run"], sections["output"], Path(base_dir))
     if errors:
         raise CaseError(errors, key=errors[0].split(":")[0])
-    case = Case(name=name, base_dir=Path(base_dir), plugins=plugins, ground=ground, **sections)
-    check_consistency(case)
-    return case
+    return Case(name=name, base_dir=Path(base_dir), plugins=plugins, ground=ground, **sections)
 
 
 def _load_plugins(raw, errors) -> tuple:
@@ -365,82 +365,16 @@ def _models_of(annotation) -> list:
     return out
 
 
-def _track_layers(params) -> list:
-    """Layer names of a track: the schema's ``layers`` class variable if it declares one, else
-    those of the assembled track (a user model need not declare them)."""
-    declared = getattr(type(params), "layers", None)
-    if isinstance(declared, tuple):
-        return list(declared)
-    from .track import build_track
-
-    return list(build_track(params).layers)
-
-
 def check_consistency(case: Case) -> None:
-    """Checks that involve several sections (ranges inside the track, probes, profile cover)."""
-    from .irregularity import build_irregularity
-    from .vehicle import build_vehicle
-
-    errors = []
-    L = case.track.length
-    from .vehicles_full import required_track_length
-
-    system = build_vehicle(case.vehicle)
-    offsets = system.wheel_offsets
-    rear = float(np.max(offsets)) if offsets.size else 0.0
-    lead_in = max(case.run.x_start - rear, 0.0)
-    run_range = case.run.x_end - case.run.x_start
-    needed = required_track_length(system, run_range, lead_in)
-    need = (f"the run needs track.length >= {needed:.3f} m = lead-in {lead_in:.3f} m (track start to the "
-            f"last wheel at t = 0) + wheel span {rear:.3f} m (first to last wheel) + run range "
-            f"{run_range:.3f} m (x_end - x_start)")
-    if case.run.x_start - rear < 0:
-        errors.append(f"run.x_start: {case.run.x_start} m puts the last wheel, {rear:.3f} m behind the "
-                      f"leading wheel, off the track; allowed: x_start >= {rear:.3f} m; {need}")
-    if case.run.x_end > L:
-        errors.append(f"run.x_end: {case.run.x_end} m is beyond the track end; allowed: x_end <= "
-                      f"track.length = {L} m; {need}")
-    layers = _track_layers(case.track)
-    for i, pr in enumerate(case.output.probes):
-        if pr.layer not in layers:
-            errors.append(f"output.probes[{i}].layer: {pr.layer!r} is not a layer of this track; "
-                          f"allowed: {', '.join(layers)}")
-        if not 0.0 <= pr.x <= L:
-            errors.append(f"output.probes[{i}].x: {pr.x} m is outside the track; allowed: 0 <= x <= {L}")
+    """Checks that involve several sections (ranges inside the track, probes, profile cover) of a
+    validated case; raises one :class:`CaseError` listing every problem
+    (:func:`metrovib.case_checks.cross_section_errors`)."""
+    errors = cross_section_errors(case.track, case.vehicle, case.contact, case.irregularities, case.run,
+                                  case.output, case.base_dir)
     if errors:
         raise CaseError(errors, key=errors[0].split(":")[0])
-    _check_sources(case, system.n_wheels, case.run.x_start - rear, case.run.x_end)
 
 
 def source_keys(case: Case) -> list[str]:
     """The dotted case key of every excitation source (``irregularity`` or ``irregularity[i]``)."""
-    n = len(case.irregularities)
-    return ["irregularity"] if n == 1 else [f"irregularity[{i}]" for i in range(n)]
-
-
-def _check_sources(case: Case, n_wheels: int, lo: float, hi: float) -> None:
-    """Every source can be built, covers or lies on the run, and names wheels that exist."""
-    from .irregularity import build_irregularity
-
-    errors = []
-    radius = getattr(case.contact, "wheel_radius", None)
-    for key, params in zip(source_keys(case), case.irregularities):
-        try:
-            src = build_irregularity(params, case.run.x_start, case.base_dir, x_end=case.run.x_end,
-                                     wheel_radius=radius, key=key)
-            if getattr(src, "kind", "track") == "wheel":
-                src.wheels(n_wheels)
-        except CaseError as exc:
-            errors.extend(exc.messages)
-            continue
-        if params.model == "profile":
-            prof = src.profile
-            if prof.x[0] > lo + 1e-12 or prof.x[-1] < hi - 1e-12:
-                errors.append(f"{key}.file: the profile covers x = {prof.x[0]} .. {prof.x[-1]} m but the wheels "
-                              f"run over {lo} .. {hi} m; allowed: a profile covering the run")
-        extent = getattr(src, "extent", None)
-        if extent is not None and (extent[1] < lo or extent[0] > hi):
-            errors.append(f"{key}.x: the defect at {extent[0]:g} .. {extent[1]:g} m lies outside the run "
-                          f"(the wheels pass {lo:g} .. {hi:g} m); allowed: a position the wheels pass")
-    if errors:
-        raise CaseError(errors, key=errors[0].split(":")[0])
+    return source_keys_of(len(case.irregularities))

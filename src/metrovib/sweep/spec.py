@@ -146,31 +146,48 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir=".", source: str = "") -> 
     """Expand and validate a sweep given as parsed TOML (see :func:`load_sweep`)."""
     base_dir = Path(base_dir)
     errors = [f"{k}: unknown key; allowed: {', '.join(SWEEP_KEYS)}" for k in data if k not in SWEEP_KEYS]
-    plugins = _plugins(data.get("plugins"))
-    base = _base_case(data.get("base"), base_dir)
-    if plugins:
+    plugins = base = None
+    try:
+        plugins = _plugins(data.get("plugins"))
+    except CaseError as exc:
+        errors.extend(exc.messages)
+    try:
+        base = _base_case(data.get("base"), base_dir)
+    except CaseError as exc:
+        errors.extend(exc.messages)
+    if plugins and base is not None:
         base = dataclasses.replace(base, plugins=tuple(dict.fromkeys(base.plugins + plugins)))
-    name = data.get("name", base.name)
+    name = data.get("name", base.name if base is not None else "")
     if not isinstance(name, str):
         errors.append(f"name: must be a string (got {name!r})")
+    n0 = len(errors)
     fixed = _table(data.get("set", {}), "set", errors, ranges=False)
+    set_ok = len(errors) == n0
     axes = {k: v for k, v in _table(data.get("axes", {}), "axes", errors, ranges=True).items()}
     axes = {k: _axis_values(k, v, errors) for k, v in axes.items()}
     variants = _variants(data.get("cases"), errors)
-    over, percentiles = _statistics(data.get("statistics", {}), axes, errors)
-    ensemble_size = _execution(data.get("execution", {}), errors)
     for k in axes:
         if k in fixed:
             errors.append(f"{k}: given both in [axes] and in [set]; allowed: one of them")
         if any(k in v for v in variants):
             errors.append(f"{k}: given both in [axes] and in [[cases]]; allowed: one of them")
+    grid_ok = len(errors) == n0
+    over, percentiles = _statistics(data.get("statistics", {}), axes, errors)
+    ensemble_size = _execution(data.get("execution", {}), errors)
+    if base is not None and set_ok:
+        try:
+            base = base.updated(fixed)
+        except CaseError as exc:
+            errors.extend(f"set: {m}" for m in exc.messages)
+            base = None
+    cases = ()
+    if base is not None and grid_ok:                 # the cases can be expanded and checked
+        try:
+            cases = _expand(base, axes, variants)
+        except CaseError as exc:
+            errors.extend(exc.messages)
     if errors:
         raise CaseError(errors, key=_key_of(errors[0]))
-    try:
-        base = base.updated(fixed)
-    except CaseError as exc:
-        raise CaseError([f"set: {m}" for m in exc.messages], key=exc.key) from None
-    cases = _expand(base, axes, variants)
     return Sweep(name=name, base=base, axes=axes, variants=tuple(variants), fixed=fixed, over=over,
                  percentiles=percentiles, cases=cases, source=source, ensemble_size=ensemble_size)
 
@@ -188,7 +205,12 @@ def _plugins(raw) -> tuple:
 
 
 def _key_of(message: str) -> str:
-    return message.split(":")[0].strip()
+    key = message.split(":")[0].strip()
+    if key.startswith("base ("):                 # a problem of the base case file
+        return "base"
+    if key == "set" and message.count(":") > 1:  # a problem of the base case with [set] applied
+        return _key_of(message.split(":", 1)[1])
+    return key
 
 
 def _base_case(raw, base_dir: Path) -> Case:
