@@ -170,11 +170,11 @@ def read_toml(path, what: str) -> dict:
     """Parse a TOML file, or raise :class:`CaseError` saying that ``what`` is missing or invalid."""
     path = Path(path)
     if not path.is_file():
-        raise CaseError(f"{what} {str(path)!r} does not exist")
+        raise CaseError(f"{what} {str(path)!r} does not exist", key=str(path))
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise CaseError(f"{path.name}: not valid TOML ({exc})") from None
+        raise CaseError(f"{path.name}: not valid TOML ({exc})", key=path.name) from None
 
 
 def case_from_dict(data: Mapping[str, Any], base_dir=".") -> Case:

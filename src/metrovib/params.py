@@ -7,6 +7,7 @@ in the field description. Physics modules receive these frozen objects and never
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -18,6 +19,11 @@ __all__ = [
     "QuarterCarParams", "MovingForceParams", "HertzParams", "LinearParams", "NoIrregularityParams",
     "FRAParams", "ProfileParams", "NewmarkParams", "RunParams", "ProbeParams", "OutputParams",
 ]
+
+#: most beam elements per layer a track may have (the assembled matrices must fit in memory)
+MAX_ELEMENTS = 1_000_000
+#: most time steps a run may have (the recorded histories must fit in memory)
+MAX_STEPS = 100_000_000
 
 #: the engines :func:`metrovib.simulate` can run (:data:`metrovib.simulate.ENGINES`)
 ENGINE_NAMES = ("compiled", "reference")
@@ -154,6 +160,9 @@ class _TrackBase(Params):
     @model_validator(mode="after")
     def _divides(self):
         n = self.length / self.element_length
+        if not n <= MAX_ELEMENTS:                    # also inf: length / a tiny element_length
+            raise ValueError(f"@element_length: {self.element_length} m divides length = {self.length} m into "
+                             f"{n:.3g} elements; allowed: at most {MAX_ELEMENTS:,} elements per layer")
         if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 2:
             raise ValueError(
                 f"@element_length: {self.element_length} m must divide length = {self.length} m "
@@ -175,7 +184,7 @@ class _TrackBase(Params):
 def _multiple(key: str, value: float, l: float, what: str = "track.element_length") -> int:
     """``value / l`` as an integer >= 1, or a ValueError naming ``key``."""
     n = value / l
-    if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
+    if not math.isfinite(n) or abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
         raise ValueError(f"@{key}: {value:g} m is not an integer multiple of {what} = {l:g} m")
     return int(round(n))
 
@@ -400,8 +409,13 @@ class RunParams(Params):
     def _range(self):
         if self.x_end <= self.x_start:
             raise ValueError(f"@x_end: {self.x_end} m must be greater than x_start = {self.x_start} m")
-        if (self.x_end - self.x_start) / (self.speed * self.dt) < 1.0:
+        step = self.speed * self.dt                  # 0 when the product underflows
+        n = (self.x_end - self.x_start) / step if step > 0 else math.inf
+        if n < 1.0:
             raise ValueError("@x_end: the run is shorter than one time step: (x_end - x_start) / (speed dt) < 1")
+        if not n <= MAX_STEPS:
+            raise ValueError(f"@dt: the run has (x_end - x_start) / (speed dt) = {n:.3g} time steps; allowed: at "
+                             f"most {MAX_STEPS:,} (a longer dt, a higher speed or a shorter run)")
         return self
 
 
