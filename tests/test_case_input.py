@@ -476,3 +476,64 @@ def _updated_error(case, changes) -> CaseError:
     with pytest.raises(CaseError) as info:
         case.updated(changes)
     return info.value
+
+
+# ------------------------------------------------------------------ schema and cross-section problems together
+def test_schema_and_cross_section_problems_come_in_one_error():
+    data = with_value("contact.wheel_radius", -0.46, with_value("run.x_end", 125.0))   # contact: schema
+    data = with_value("output.probes.1.x", 130.0, data)                                 # run, probe: cross
+    err = error_of(data)
+    keys = [m.split(":")[0] for m in err.messages]
+    assert keys == ["contact.wheel_radius", "run.x_end", "output.probes[1].x"], err.messages
+    assert err.key == "contact.wheel_radius"
+    assert "beyond the track end" in err.messages[1] and "0 <= x <= 120" in err.messages[2]
+
+
+def test_cross_checks_that_need_a_failed_section_are_skipped():
+    # run.dt fails its schema: the run-range check needs [run] and is skipped; the probe check
+    # needs only [track] and [output] and still runs
+    data = with_value("run.dt", 0.0, with_value("run.x_end", 125.0))
+    data = with_value("output.probes.2.layer", "ballast", data)
+    err = error_of(data)
+    assert [m.split(":")[0] for m in err.messages] == ["run.dt", "output.probes[2].layer"], err.messages
+
+
+def test_profile_cover_is_checked_beside_schema_problems(tmp_path):
+    data = with_value("vehicle.bogie_mass", "heavy", profile_case(tmp_path, [(0.0, 0.0), (50.0, 0.0)]))
+    err = error_of(data, tmp_path)
+    assert [m.split(":")[0] for m in err.messages] == ["vehicle.bogie_mass"]      # cover needs [vehicle]
+    data = with_value("output.every", 0, profile_case(tmp_path, [(0.0, 0.0), (50.0, 0.0)]))
+    err = error_of(data, tmp_path)
+    assert [m.split(":")[0] for m in err.messages] == ["output.every", "irregularity.file"], err.messages
+    assert "covering the run" in err.messages[1]
+
+
+def _bad_case_file(tmp_path) -> Path:
+    text = (EXAMPLES / "paper_40ms.toml").read_text()
+    text = text.replace("dt = 1.0e-4", "dt = -1.0e-4").replace("length = 120.0", "length = 54.0")
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_case_file_with_schema_and_cross_section_problems(tmp_path):
+    with pytest.raises(CaseError) as info:
+        load_case(_bad_case_file(tmp_path))
+    keys = [m.split(":")[0] for m in info.value.messages]
+    assert keys == ["run.dt"] + [f"output.probes[{i}].x" for i in range(3)], info.value.messages
+
+
+@pytest.mark.parametrize("command", ["run", "check"])
+def test_the_command_line_reports_them_together_with_status_2(tmp_path, command):
+    from typer.testing import CliRunner
+
+    from metrovib.cli import app
+
+    path = _bad_case_file(tmp_path)
+    args = ["run", str(path), "-o", str(tmp_path / "out.nc"), "-q"] if command == "run" else ["check", str(path)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 2, res.output
+    assert isinstance(res.exception, SystemExit)
+    assert "Traceback" not in res.output and "invalid input" in res.output
+    assert "run.dt" in res.output and "output.probes[2].x" in res.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]

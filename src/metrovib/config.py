@@ -19,7 +19,7 @@ import tomli_w
 from pydantic import BaseModel, ValidationError
 
 from .case_checks import cross_section_errors, source_keys_of
-from .errors import CaseError
+from .errors import CaseError, key_text
 from .params import OutputParams, RunParams
 from .receivers import ground_from_dict
 from .registry import CONTACTS, IRREGULARITIES, TRACKS, VEHICLES
@@ -203,7 +203,7 @@ def case_from_dict(data: Mapping[str, Any], base_dir=".") -> Case:
     errors: list[str] = []
     unknown = [k for k in data if k not in SECTIONS]
     if unknown:
-        errors += [f"{k}: unknown section or key; allowed: {', '.join(SECTIONS)}" for k in unknown]
+        errors += [f"{key_text(k)}: unknown section or key; allowed: {', '.join(SECTIONS)}" for k in unknown]
     for s, d in _DEFAULTS.items():
         data.setdefault(s, dict(d))
     name = data.get("name", "")
@@ -327,7 +327,8 @@ def _dotted(parts) -> str:
     """``["output", "probes", 0, "x"]`` -> ``"output.probes[0].x"``."""
     out = ""
     for p in parts:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+        p = p if isinstance(p, int) else key_text(p)
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
     return out
 
 

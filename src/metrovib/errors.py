@@ -2,7 +2,24 @@
 
 from __future__ import annotations
 
-__all__ = ["CaseError", "SimulationError"]
+import re
+
+__all__ = ["CaseError", "SimulationError", "key_text"]
+
+_PLAIN = re.compile(r"[A-Za-z0-9_\-]+(\.[A-Za-z0-9_\-]+)*")
+
+
+def key_text(name) -> str:
+    """A (dotted) key as messages show it: plain names as they are, any other text quoted
+    (``repr``), so that a message always starts with a readable key before its ``:``.
+
+    Parameters
+    ----------
+    name : str
+        The key as given in the input file (no unit).
+    """
+    name = str(name)
+    return name if _PLAIN.fullmatch(name) else repr(name).replace(":", "\\x3a")
 
 
 class CaseError(ValueError):

@@ -7,6 +7,8 @@ same track whatever the speed.
 
 from __future__ import annotations
 
+import io
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -201,19 +203,26 @@ def fra_sample(grade: int, seed: int, wavelength_min: float, wavelength_max: flo
 
 
 def _read_profile(p: ProfileParams, base_dir: Path, key: str = "irregularity") -> TabulatedProfile:
+    """The (x, r) table of a profile CSV; one :class:`CaseError` naming ``<key>.file`` lists every
+    problem of the numbers (non-finite rows, x not increasing)."""
     path = (base_dir / p.file) if not Path(p.file).is_absolute() else Path(p.file)
     fkey = f"{key}.file"
     if not path.is_file():
         raise CaseError(f"{fkey}: {str(path)!r} does not exist", key=fkey)
-    with open(path, encoding="utf-8") as fh:
-        first = fh.readline()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (UnicodeDecodeError, OSError) as exc:
+        raise CaseError(f"{fkey}: {path.name} is not readable UTF-8 text ({exc})", key=fkey) from None
+    first = text.splitlines()[0] if text.strip() else ""
     try:
         np.array(first.split(","), dtype=float)
         header = 0                                   # no header line: the first row is data
     except ValueError:
         header = 1
     try:
-        data = np.loadtxt(path, delimiter=",", skiprows=header, ndmin=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")          # an empty file: reported below
+            data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=header, ndmin=2)
     except ValueError as exc:
         raise CaseError(f"{fkey}: {path.name} is not a CSV of numbers (after an optional header "
                         f"line) with columns x [m], r [m] ({exc})", key=fkey) from None
@@ -224,12 +233,19 @@ def _read_profile(p: ProfileParams, base_dir: Path, key: str = "irregularity") -
         raise CaseError(f"{fkey}: {path.name} needs at least two rows of x, r",
                         key=fkey)
     x, r = data[:, 0], data[:, 1]
-    if not np.all(np.isfinite(data[:, :2])):
-        raise CaseError(f"{fkey}: {path.name} contains non-finite values", key=fkey)
-    if np.any(np.diff(x) <= 0):
-        k = int(np.flatnonzero(np.diff(x) <= 0)[0])
-        raise CaseError(f"{fkey}: x must be strictly increasing; row {k + 2} (x = {x[k + 1]}) "
-                        f"follows x = {x[k]}", key=fkey)
+    problems = []
+    bad = np.flatnonzero(~np.all(np.isfinite(data[:, :2]), axis=1))
+    if bad.size:
+        problems.append(f"{fkey}: {path.name} contains non-finite values (row "
+                        + ", ".join(str(k + 1) for k in bad[:5]) + (" ..." if bad.size > 5 else "") + ")")
+    order = np.flatnonzero(~(np.diff(x) > 0) & np.isfinite(x[1:]) & np.isfinite(x[:-1]))
+    if order.size:
+        k = int(order[0])
+        more = f" (and {order.size - 1} more rows)" if order.size > 1 else ""
+        problems.append(f"{fkey}: x must be strictly increasing; row {k + 2} (x = {x[k + 1]}) "
+                        f"follows x = {x[k]}{more}")
+    if problems:
+        raise CaseError(problems, key=fkey)
     return TabulatedProfile(x, r)
 
 

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CaseError
+from .errors import CaseError, key_text
 from .ground import cache as gcache
 from .ground.fta import building_adjustment
 from .receivers import (GROUND_SECTIONS, RECEIVER_VARIABLES, GroundSpec, PipModel, PipParams,  # noqa: F401
@@ -503,7 +503,7 @@ def load_ground(path) -> GroundSpec:
     from .config import read_toml
 
     data = read_toml(path, "ground file")
-    errors = [f"{k}: unknown section or key; allowed: {', '.join(GROUND_SECTIONS)}"
+    errors = [f"{key_text(k)}: unknown section or key; allowed: {', '.join(GROUND_SECTIONS)}"
               for k in data if k not in GROUND_SECTIONS]
     from .config import _format_errors
 

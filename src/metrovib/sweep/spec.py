@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..config import Case, load_case, read_toml
-from ..errors import CaseError
+from ..errors import CaseError, key_text
 from ..config import case_key
 from .store import STORE_FORMAT
 
@@ -145,7 +145,7 @@ def load_sweep(path) -> Sweep:
 def sweep_from_dict(data: Mapping[str, Any], base_dir=".", source: str = "") -> Sweep:
     """Expand and validate a sweep given as parsed TOML (see :func:`load_sweep`)."""
     base_dir = Path(base_dir)
-    errors = [f"{k}: unknown key; allowed: {', '.join(SWEEP_KEYS)}" for k in data if k not in SWEEP_KEYS]
+    errors = [f"{key_text(k)}: unknown key; allowed: {', '.join(SWEEP_KEYS)}" for k in data if k not in SWEEP_KEYS]
     plugins = base = None
     try:
         plugins = _plugins(data.get("plugins"))
@@ -321,7 +321,7 @@ def _statistics(raw, axes: Mapping, errors: list):
     if not isinstance(raw, dict):
         errors.append(f"statistics: must be a table (got {raw!r}); allowed keys: over, percentiles")
         return None, DEFAULT_PERCENTILES
-    errors += [f"statistics.{k}: unknown key; allowed: {', '.join(STATISTICS_KEYS)}"
+    errors += [f"statistics.{key_text(k)}: unknown key; allowed: {', '.join(STATISTICS_KEYS)}"
                for k in raw if k not in STATISTICS_KEYS]
     over = raw.get("over", DEFAULT_OVER if DEFAULT_OVER in axes else "")
     if not isinstance(over, str) or (over and over not in axes):
@@ -342,7 +342,7 @@ def _execution(raw, errors: list) -> int:
         errors.append(f"execution: must be a table (got {raw!r}); allowed keys: "
                       + ", ".join(EXECUTION_KEYS))
         return DEFAULT_ENSEMBLE_SIZE
-    errors += [f"execution.{k}: unknown key; allowed: {', '.join(EXECUTION_KEYS)}"
+    errors += [f"execution.{key_text(k)}: unknown key; allowed: {', '.join(EXECUTION_KEYS)}"
                for k in raw if k not in EXECUTION_KEYS]
     size = raw.get("ensemble_size", DEFAULT_ENSEMBLE_SIZE)
     if not isinstance(size, int) or isinstance(size, bool) or size < 1:
