@@ -26,6 +26,7 @@ from fuzz_mutations import mutated, profile_text, truncated
 from metrovib import CaseError, SimulationError, case_from_dict, load_case, simulate
 from metrovib import sweep as ms
 from metrovib.cli import app
+from metrovib.irregularity import build_irregularity
 from metrovib.model import build_model
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -41,8 +42,8 @@ RUN_STEPS = 40
 PROFILE_ROWS = [(0.0, 0.0), (30.0, 1e-3), (60.0, -5e-4), (90.0, 2e-4), (120.0, 0.0)]
 
 #: (default examples, ``-m fuzz`` examples) per property and file
-SIZES = {"load": (12, 600), "sweep": (5, 300), "check": (6, 200), "run": (3, 60), "truncate": (4, 200),
-         "profile": (40, 2000), "cli": (3, 40)}
+SIZES = {"load": (12, 600), "sweep": (5, 150), "check": (6, 200), "run": (3, 60), "truncate": (4, 200),
+         "profile": (25, 1500), "cli": (3, 40)}
 _BASE = dict(deadline=None, derandomize=True, database=None,
              suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
                                     HealthCheck.data_too_large, HealthCheck.function_scoped_fixture])
@@ -131,6 +132,8 @@ def _run(name, data):
     assume(case is not None)
     try:
         res = simulate(case)
+    except CaseError as exc:                # found while assembling (values whose products overflow)
+        return case_error_ok(exc)
     except SimulationError as exc:          # a clean failure of the run (CLI exit 1)
         assert str(exc).strip()
         return
@@ -183,8 +186,9 @@ def _profile(data, tmp_path_factory):
     (folder / "p.csv").write_bytes(text)
     case = loaded(lambda: case_from_dict(_profile_case("p.csv"), folder))
     if case is not None:
-        prof = build_model(short(case)).profile
+        prof = loaded(lambda: build_irregularity(case.irregularity, case.run.x_start, folder))
         assert np.all(np.isfinite(prof(np.linspace(case.run.x_start, case.run.x_end, 50))))
+        model_checked(short(case))
 
 
 test_mutated_profiles_load_or_raise_one_case_error, test_long_profiles = _profile

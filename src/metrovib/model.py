@@ -127,6 +127,7 @@ def build_model(case: Case, profile=None, base: Model | None = None) -> Model:
                        sources=sources, r_parts=r_parts)
     track = build_track(case.track)
     vehicle = build_vehicle(case.vehicle)
+    _check_finite(track, vehicle, run.gravity)
     law = None if vehicle.prescribed_force is not None else build_contact(case.contact)
     n_steps = int(np.floor((run.x_end - run.x_start) / (run.speed * run.dt) + 1e-9))
     x0 = run.x_start - vehicle.wheel_offsets
@@ -146,6 +147,30 @@ def build_model(case: Case, profile=None, base: Model | None = None) -> Model:
                            observers)
     return Model(case, track, vehicle, law, profile, co, n_steps, x0, r_wheels, probe_dofs,
                  probe_weights, static, observers, kernel, sources, r_parts)
+
+
+_MATRICES = {"M": "mass", "C": "damping", "K": "stiffness"}
+
+
+def _check_finite(track: TrackSystem, vehicle: VehicleSystem, gravity: float) -> None:
+    """A CaseError when the assembled matrices or the weights overflow: every value of the case is
+    finite, but products of huge ones (``rayleigh.alpha`` x mass, E x I, ...) can exceed 1.8e308."""
+    errors = []
+    for section, system in (("track", track), ("vehicle", vehicle)):
+        for name, what in _MATRICES.items():
+            m = getattr(system, name)
+            values = m.data if hasattr(m, "data") and not isinstance(m, np.ndarray) else np.asarray(m)
+            if not np.all(np.isfinite(values)):
+                errors.append(f"{section}: the assembled {what} matrix {name} has non-finite entries: products "
+                              f"of the {section}'s values overflow; allowed: values whose products stay below "
+                              f"1.8e308 (e.g. rayleigh.alpha x mass per length, E x I)")
+    with np.errstate(over="ignore"):
+        weight = gravity * np.asarray(vehicle.gravity_mass, dtype=float)
+    if not np.all(np.isfinite(weight)):
+        errors.append("run.gravity: gravity x the vehicle's masses overflows; allowed: values whose product stays "
+                      "below 1.8e308")
+    if errors:
+        raise CaseError(errors, key=errors[0].split(":")[0])
 
 
 def _force_scale(static: StaticState) -> float:

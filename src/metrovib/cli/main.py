@@ -58,6 +58,8 @@ def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
         try:
             result = simulate(case, engine=engine,
                               progress=lambda done, total: bar.update(task, completed=done, total=total))
+        except CaseError as exc:                       # found while assembling (e.g. overflowing values)
+            fail(exc, 2)
         except SimulationError as exc:
             fail(exc, 1)
     if case.ground is not None:
