@@ -20,7 +20,13 @@ __all__ = ["cross_section_errors", "source_keys_of"]
 
 
 def source_keys_of(n: int) -> list[str]:
-    """The dotted case key of each of ``n`` excitation sources (``irregularity`` or ``irregularity[i]``)."""
+    """The dotted case key of each of ``n`` excitation sources (``irregularity`` or ``irregularity[i]``).
+
+    Parameters
+    ----------
+    n : int
+        Number of sources (no unit).
+    """
     return ["irregularity"] if n == 1 else [f"irregularity[{i}]" for i in range(n)]
 
 
