@@ -121,12 +121,13 @@ def test_a_file_error_names_the_file_as_its_key(tmp_path):
 
 
 @pytest.mark.parametrize("name, shown", [("run", "run"), ("run.speed", "run.speed"), ("a b", "'a b'"),
+                                         ("irregularity[1].x", "irregularity[1].x"),
                                          (":I", "'\\x3aI'"), ("", "''")])
 def test_unusual_key_names_are_quoted(name, shown):
     assert key_text(name) == shown
     data = copy.deepcopy(parsed("paper_40ms.toml"))
     data[name] = 1 if name else 2
-    if name in ("run",):
+    if name in ("run", "irregularity[1].x"):
         return
     err = error(data)
     assert err.messages[0].startswith(shown + ": unknown section or key")

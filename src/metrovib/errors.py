@@ -6,7 +6,7 @@ import re
 
 __all__ = ["CaseError", "SimulationError", "key_text"]
 
-_PLAIN = re.compile(r"[A-Za-z0-9_\-]+(\.[A-Za-z0-9_\-]+)*")
+_PLAIN = re.compile(r"[A-Za-z0-9_\-]+(\[\d+\])*(\.[A-Za-z0-9_\-]+(\[\d+\])*)*")
 
 
 def key_text(name) -> str:
