@@ -132,3 +132,24 @@ def test_unusual_key_names_are_quoted(name, shown):
     err = error(data)
     assert err.messages[0].startswith(shown + ": unknown section or key")
     assert err.key == shown.split(":")[0] and err.key
+
+
+@pytest.mark.parametrize("section, table, key, limit", [
+    ("output", {"every": 2 ** 70}, "output.every", "100000000"),
+    ("contact", {"model": "hertz", "wheel_radius": 0.43, "max_iterations": 2 ** 70}, "contact.max_iterations",
+     "1000000"),
+    ("irregularity", {"model": "fra", "seed": 2 ** 63}, "irregularity.seed", str(2 ** 63 - 1)),
+])
+def test_integers_beyond_64_bits(section, table, key, limit):
+    # OverflowError "int too big to convert" in the compiled engine before
+    data = parsed("paper_40ms.toml")
+    data[section] = table
+    err = error(data)
+    assert err.messages == [f"{key}: Input should be less than or equal to {limit} (got {table[key.split('.')[1]]})"]
+
+
+def test_a_train_of_too_many_cars():
+    data = parsed("delhi_metro_train.toml")
+    data["vehicle"] = {"preset": "delhi_metro_6car", "cars": [{"count": 10 ** 9, "preset": "delhi_metro_car"}]}
+    err = error(data)
+    assert err.key == "vehicle.cars[0].count" and "less than or equal to 1000" in err.messages[0]

@@ -25,6 +25,9 @@ MAX_ELEMENTS = 1_000_000
 #: most time steps a run may have (the recorded histories must fit in memory)
 MAX_STEPS = 100_000_000
 
+#: largest random seed (seeds are stored as 64-bit integers in result files)
+MAX_SEED = 2 ** 63 - 1
+
 #: the engines :func:`metrovib.simulate` can run (:data:`metrovib.simulate.ENGINES`)
 ENGINE_NAMES = ("compiled", "reference")
 
@@ -309,7 +312,7 @@ class _ContactBase(Params):
         "exact", description="per-step contact solution: safeguarded Newton or the paper's iteration")
     tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
         1e-10, description="relative tolerance of the fixed-point iteration [-]")
-    max_iterations: Annotated[int, Field(ge=1)] = Field(200, description="fixed-point iteration limit")
+    max_iterations: Annotated[int, Field(ge=1, le=1_000_000)] = Field(200, description="fixed-point iteration limit")
     relaxation: Annotated[float, Field(gt=0, le=1)] = Field(
         1.0, description="fixed-point relaxation factor mu in (0, 1]")
 
@@ -364,7 +367,7 @@ class FRAParams(_IrregularityBase):
 
     model: Literal["fra"] = "fra"
     grade: Annotated[int, Field(ge=1, le=6)] = Field(6, description="FRA track class 1..6")
-    seed: Annotated[int, Field(ge=0)] = Field(1, description="random seed of the phases")
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = Field(1, description="random seed of the phases")
     wavelength_min: Positive = Field(1.524, description="shortest wavelength [m]")
     wavelength_max: Positive = Field(120.0, description="longest wavelength [m]")
     n_harmonics: Annotated[int, Field(ge=16, le=100000)] = Field(2000, description="number of harmonics")
@@ -430,7 +433,7 @@ class OutputParams(Params):
     """What the result keeps."""
 
     probes: list[ProbeParams] = Field(default_factory=list, description="points where layer motion is recorded")
-    every: Annotated[int, Field(ge=1)] = Field(1, description="keep every n-th step")
+    every: Annotated[int, Field(ge=1, le=MAX_STEPS)] = Field(1, description="keep every n-th step")
     invert_force: bool | None = Field(
         None, description="record blocked_invert_force_per_metre (time, x_node) at every node; on by itself "
                           "when the case has [tunnel] and [soil]")

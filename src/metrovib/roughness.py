@@ -35,7 +35,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from .irregularity import FadedProfile, HarmonicProfile, fra_sample
-from .params import NonNegative, Params, Positive
+from .params import MAX_SEED, NonNegative, Params, Positive
 from .registry import IRREGULARITIES
 
 __all__ = ["ISO3095_LIMIT_DB", "RoughnessParams", "roughness_psd", "roughness_sample",
@@ -60,7 +60,7 @@ class RoughnessParams(Params):
     wavelength_min: Positive = Field(0.05, description="shortest roughness wavelength [m]")
     wavelength_max: Positive = Field(1.524, description="longest roughness wavelength [m]")
     n_harmonics: Annotated[int, Field(ge=16, le=20000)] = Field(600, description="roughness harmonics")
-    seed: Annotated[int, Field(ge=0)] = Field(1, description="random seed (FRA and roughness)")
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = Field(1, description="random seed (FRA and roughness)")
     fra_grade: Annotated[int, Field(ge=0, le=6)] = Field(
         6, description="FRA class 1..6 of the long-wave part; 0: no long-wave part")
     fra_wavelength_min: Positive = Field(1.524, description="shortest FRA wavelength [m]")

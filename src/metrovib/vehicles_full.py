@@ -97,7 +97,7 @@ CarParams = Annotated[FullCarParams | QuarterCarParams, Field(discriminator="mod
 class TrainCarParams(Params):
     """One entry of a train: ``count`` identical consecutive cars of ``length`` over couplers."""
 
-    count: Annotated[int, Field(ge=1)] = Field(1, description="number of identical consecutive cars")
+    count: Annotated[int, Field(ge=1, le=1000)] = Field(1, description="number of identical consecutive cars")
     length: NonNegative = Field(description="car length over couplers; centres of consecutive cars are "
                                             "(L_i + L_i+1) / 2 apart [m]")
     car: CarParams = Field(description="the car: a full_car or quarter_car table (or preset)")

@@ -43,7 +43,7 @@ from pydantic import Field, model_validator
 
 from ..errors import CaseError
 from ..irregularity import HarmonicProfile
-from ..params import NonNegative, Params, Positive
+from ..params import MAX_SEED, NonNegative, Params, Positive
 
 __all__ = ["RoughnessFileParams", "RoughnessTable", "read_roughness_table", "table_psd",
            "table_sample", "DetrendedProfile"]
@@ -70,7 +70,7 @@ class RoughnessFileParams(Params):
 
     model: Literal["roughness_file"] = "roughness_file"
     file: str = Field(description="CSV path (columns wavelength_m [m], level_db [dB re 1 um]), relative to the case file")
-    seed: Annotated[int, Field(ge=0)] = Field(1, description="random seed of the phases")
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = Field(1, description="random seed of the phases")
     wavelength_min: Positive | None = Field(None, description="shortest wavelength [m] (default: the table's shortest band edge)")
     wavelength_max: Positive | None = Field(None, description="longest wavelength [m] (default: the table's longest band edge)")
     detrend: Literal["none", "linear"] = Field("none", description="'linear': remove the least-squares line over the run")

@@ -45,7 +45,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..irregularity import HarmonicProfile
-from ..params import NonNegative, Params, Positive
+from ..params import MAX_SEED, NonNegative, Params, Positive
 
 __all__ = ["GERMAN", "CHINESE", "SNCF", "german_psd", "chinese_psd", "sncf_psd", "german_variance",
            "chinese_variance", "sncf_variance", "spectrum_sample", "GermanParams", "ChineseParams",
@@ -217,7 +217,7 @@ def spectrum_sample(psd, seed: int, wavelength_min: float, wavelength_max: float
 
 
 class _SpectrumBase(Params):
-    seed: Annotated[int, Field(ge=0)] = Field(1, description="random seed of the phases")
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = Field(1, description="random seed of the phases")
     n_harmonics: Annotated[int, Field(ge=16, le=200000)] = Field(2000, description="number of harmonics")
     fade_in: NonNegative = Field(5.0, description="half-cosine fade-in length after x_start [m]")
 
