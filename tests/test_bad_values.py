@@ -80,8 +80,7 @@ def test_values_whose_products_overflow_are_a_case_error_when_assembled(tmp_path
 
 def test_gravity_times_mass_that_overflows():
     data = parsed("paper_40ms.toml")
-    data["run"]["gravity"] = 1e306
-    data["vehicle"]["car_body_mass"] = 1e305
+    data["run"]["gravity"] = 1e306                      # x 5975 kg of car body
     with pytest.raises(CaseError) as info:
         metrovib.build_model(case_from_dict(data, EXAMPLES))
     assert info.value.messages == ["run.gravity: gravity x the vehicle's masses overflows; allowed: values "
@@ -153,3 +152,14 @@ def test_a_train_of_too_many_cars():
     data["vehicle"] = {"preset": "delhi_metro_6car", "cars": [{"count": 10 ** 9, "preset": "delhi_metro_car"}]}
     err = error(data)
     assert err.key == "vehicle.cars[0].count" and "less than or equal to 1000" in err.messages[0]
+
+
+def test_a_mass_whose_time_step_matrix_overflows():
+    # M / (beta dt^2) = inf with mass_per_length = 1e308: ValueError in the banded Cholesky before
+    data = parsed("bench_winkler_static.toml")
+    data["track"]["rail"]["mass_per_length"] = 1e308
+    with pytest.raises(CaseError) as info:
+        metrovib.build_model(case_from_dict(data, EXAMPLES))
+    assert info.value.key == "track"
+    assert info.value.messages[0].startswith("track: the effective matrix M / (beta dt^2) + C gamma / (beta dt) + K "
+                                             "of the time step overflows (run.dt = 0.001 s)")

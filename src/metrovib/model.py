@@ -127,7 +127,7 @@ def build_model(case: Case, profile=None, base: Model | None = None) -> Model:
                        sources=sources, r_parts=r_parts)
     track = build_track(case.track)
     vehicle = build_vehicle(case.vehicle)
-    _check_finite(track, vehicle, run.gravity)
+    _check_finite(track, vehicle, run)
     law = None if vehicle.prescribed_force is not None else build_contact(case.contact)
     n_steps = int(np.floor((run.x_end - run.x_start) / (run.speed * run.dt) + 1e-9))
     x0 = run.x_start - vehicle.wheel_offsets
@@ -152,11 +152,15 @@ def build_model(case: Case, profile=None, base: Model | None = None) -> Model:
 _MATRICES = {"M": "mass", "C": "damping", "K": "stiffness"}
 
 
-def _check_finite(track: TrackSystem, vehicle: VehicleSystem, gravity: float) -> None:
-    """A CaseError when the assembled matrices or the weights overflow: every value of the case is
-    finite, but products of huge ones (``rayleigh.alpha`` x mass, E x I, ...) can exceed 1.8e308."""
+def _check_finite(track: TrackSystem, vehicle: VehicleSystem, run) -> None:
+    """A CaseError when the assembled matrices, the Newmark effective matrices or the weights
+    overflow: every value of the case is finite, but products of huge ones (``rayleigh.alpha`` x
+    mass, E x I, mass / dt^2, gravity x mass) can exceed the largest double, 1.8e308."""
     errors = []
+    nm = run.newmark
+    scale = {"M": 1.0 / (nm.beta * run.dt ** 2), "C": nm.gamma / (nm.beta * run.dt), "K": 1.0}
     for section, system in (("track", track), ("vehicle", vehicle)):
+        effective = 0.0
         for name, what in _MATRICES.items():
             m = getattr(system, name)
             values = m.data if hasattr(m, "data") and not isinstance(m, np.ndarray) else np.asarray(m)
@@ -164,8 +168,15 @@ def _check_finite(track: TrackSystem, vehicle: VehicleSystem, gravity: float) ->
                 errors.append(f"{section}: the assembled {what} matrix {name} has non-finite entries: products "
                               f"of the {section}'s values overflow; allowed: values whose products stay below "
                               f"1.8e308 (e.g. rayleigh.alpha x mass per length, E x I)")
+            elif values.size:
+                with np.errstate(over="ignore"):
+                    effective += float(np.max(np.abs(values))) * scale[name]
+        if not np.isfinite(effective):
+            errors.append(f"{section}: the effective matrix M / (beta dt^2) + C gamma / (beta dt) + K of the time "
+                          f"step overflows (run.dt = {run.dt:g} s); allowed: masses, damping and stiffness whose "
+                          f"step matrix stays below 1.8e308")
     with np.errstate(over="ignore"):
-        weight = gravity * np.asarray(vehicle.gravity_mass, dtype=float)
+        weight = run.gravity * np.asarray(vehicle.gravity_mass, dtype=float)
     if not np.all(np.isfinite(weight)):
         errors.append("run.gravity: gravity x the vehicle's masses overflows; allowed: values whose product stays "
                       "below 1.8e308")
