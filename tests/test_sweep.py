@@ -531,3 +531,15 @@ def test_sweep_plot_writes_a_figure_per_metric(serial_small, tmp_path):
     assert all(p.stat().st_size > 10_000 for p in tmp_path.glob("*.png"))
     res = CliRunner().invoke(cli(), ["sweep-plot", str(serial_small), "-m", "bogus"])
     assert res.exit_code == 2 and "bogus" in res.output
+
+
+def test_problems_of_the_base_case_and_of_the_sweep_file_come_in_one_error(tmp_path):
+    text = (EXAMPLES / "paper_40ms.toml").read_text().replace("dt = 1.0e-4", "dt = -1.0e-4")
+    (tmp_path / "base.toml").write_text(text)
+    (tmp_path / "sw.toml").write_text('base = "base.toml"\n[axes]\n"run.speed" = []\n'
+                                      '[execution]\nensemble_size = 0\n')
+    with pytest.raises(CaseError) as info:
+        ms.load_sweep(tmp_path / "sw.toml")
+    keys = [m.split(":")[0] for m in info.value.messages]
+    assert keys == ["base (base.toml)", "axes.run.speed", "execution.ensemble_size"], info.value.messages
+    assert info.value.key == "base" and "run.dt" in info.value.messages[0]

@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import json
-import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -20,6 +17,7 @@ from typing import Any, Mapping
 from ..config import Case, load_case, read_toml
 from ..errors import CaseError, key_text
 from ..config import case_key
+from .axes import _axis_values, _table
 from .store import STORE_FORMAT
 
 __all__ = ["Sweep", "SweepCase", "load_sweep", "sweep_from_dict", "DEFAULT_ENSEMBLE_SIZE"]
@@ -31,8 +29,6 @@ DEFAULT_OVER = "irregularity.seed"
 DEFAULT_PERCENTILES = (5.0, 50.0, 95.0)
 #: seeds of one otherwise identical case run together as one ensemble (1: no ensembles)
 DEFAULT_ENSEMBLE_SIZE = 16
-_INT_RANGE = re.compile(r"^\s*(-?\d+)\s*\.\.\s*(-?\d+)\s*$")
-_RANGE_KEYS = frozenset({"start", "stop", "num", "step"})
 _MAX_MESSAGES = 30
 
 
@@ -221,85 +217,6 @@ def _base_case(raw, base_dir: Path) -> Case:
         return load_case(base_dir / raw)
     except CaseError as exc:
         raise CaseError([f"base ({raw}): {m}" for m in exc.messages], key="base") from None
-
-
-def _is_range(value) -> bool:
-    return isinstance(value, dict) and {"start", "stop"} <= set(value) and set(value) <= _RANGE_KEYS
-
-
-def _table(raw, prefix: str, errors: list, ranges: bool) -> dict:
-    """Flatten a (possibly nested) TOML table to ``dotted.key -> value``."""
-    if not isinstance(raw, dict):
-        errors.append(f"{prefix}: must be a table of dotted case keys (got {raw!r})")
-        return {}
-    out: dict = {}
-
-    def walk(table, path):
-        for k, v in table.items():
-            key = f"{path}.{k}" if path else k
-            if isinstance(v, dict) and v and not (ranges and _is_range(v)):
-                walk(v, key)
-            elif key in out:
-                errors.append(f"{prefix}.{key}: given twice")
-            else:
-                out[key] = v
-    walk(raw, "")
-    return out
-
-
-def _axis_values(key: str, raw, errors: list) -> tuple:
-    """Values of one axis: a list, an inclusive integer range "a..b", or {start, stop, num|step}."""
-    where = f"axes.{key}"
-    if isinstance(raw, list):
-        values = list(raw)
-    elif isinstance(raw, str) and _INT_RANGE.match(raw):
-        a, b = (int(g) for g in _INT_RANGE.match(raw).groups())
-        values = list(range(a, b + 1))
-        if not values:
-            errors.append(f"{where}: range {raw!r} is empty; allowed: \"a..b\" with a <= b")
-    elif _is_range(raw):
-        values = _numeric_range(where, raw, errors)
-    else:
-        errors.append(f"{where}: {raw!r} is not an axis; allowed: a list of values, an inclusive "
-                      "integer range \"a..b\", or a table {start, stop, num} / {start, stop, step}")
-        return ()
-    if isinstance(raw, list) and not values:
-        errors.append(f"{where}: empty list; allowed: at least one value")
-    seen = set()
-    for v in values:
-        tag = json.dumps(v, sort_keys=True)
-        if tag in seen:
-            errors.append(f"{where}: value {v!r} appears twice")
-        seen.add(tag)
-    return tuple(values)
-
-
-def _numeric_range(where: str, raw: dict, errors: list) -> list:
-    start, stop, num, step = (raw.get(k) for k in ("start", "stop", "num", "step"))
-    numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (start, stop))
-    if not numbers or (num is None) == (step is None):
-        errors.append(f"{where}: a range table needs numbers start, stop and exactly one of num, step")
-        return []
-    if num is not None:
-        if not isinstance(num, int) or isinstance(num, bool) or num < 1:
-            errors.append(f"{where}.num: must be an integer >= 1 (got {num!r})")
-            return []
-        if num == 1:
-            return [start]
-        return [_tidy(start + (stop - start) * i / (num - 1)) for i in range(num)]
-    if not isinstance(step, (int, float)) or isinstance(step, bool) or step == 0 or \
-            (stop - start) * step < 0:
-        errors.append(f"{where}.step: must be a non-zero number leading from start to stop (got {step!r})")
-        return []
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if all(isinstance(x, int) for x in (start, step)):
-        return [start + i * step for i in range(n)]
-    return [_tidy(start + i * step) for i in range(n)]
-
-
-def _tidy(x: float) -> float:
-    """Round a computed range value to 12 significant digits (0.1 * 3 -> 0.3)."""
-    return float(f"{x:.12g}")
 
 
 def _variants(raw, errors: list) -> list:
