@@ -28,7 +28,10 @@ import numpy as np
 
 import metrovib
 
-EXAMPLES = Path(__file__).resolve().parents[1]
+try:
+    EXAMPLES = Path(__file__).resolve().parents[1]
+except NameError:  # sphinx-gallery runs the script from its folder, without __file__
+    EXAMPLES = Path.cwd().parent
 paper = metrovib.load_case(EXAMPLES / "paper_40ms.toml")
 short = paper.updated({"run.x_end": 35.0, "output.probes": [{"layer": "rail", "x": 20.0}]})
 

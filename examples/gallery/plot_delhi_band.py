@@ -39,7 +39,10 @@ from metrovib.contact import build_contact
 from metrovib.track import build_track
 from metrovib.vehicle import build_vehicle
 
-EXAMPLES = Path(__file__).resolve().parents[1]
+try:
+    EXAMPLES = Path(__file__).resolve().parents[1]
+except NameError:  # sphinx-gallery runs the script from its folder, without __file__
+    EXAMPLES = Path.cwd().parent
 resilient = metrovib.load_case(EXAMPLES / "delhi_resilient.toml")
 PADS = {"paper pads 60 MN/m": 6.0e7, "resilient pads 17 MN/m": 1.7e7}
 a = resilient.track.element_length                     # m, fastener spacing (0.6 m)

@@ -35,7 +35,10 @@ import numpy as np
 import metrovib
 from metrovib.report.insertion_loss import insertion_loss
 
-EXAMPLES = Path(__file__).resolve().parents[1]
+try:
+    EXAMPLES = Path(__file__).resolve().parents[1]
+except NameError:  # sphinx-gallery runs the script from its folder, without __file__
+    EXAMPLES = Path.cwd().parent
 data = metrovib.load_case(EXAMPLES / "paper_40ms.toml").to_dict()
 data["run"].update(speed=12.5, x_start=10.0, x_end=50.0, dt=2e-4)
 data["output"] = {"probes": [], "every": 1}

@@ -25,7 +25,10 @@ import numpy as np
 import metrovib
 from metrovib.assess.metrics import record_band_levels
 
-EXAMPLES = Path(__file__).resolve().parents[1]
+try:
+    EXAMPLES = Path(__file__).resolve().parents[1]
+except NameError:  # sphinx-gallery runs the script from its folder, without __file__
+    EXAMPLES = Path.cwd().parent
 case = metrovib.load_case(EXAMPLES / "paper_40ms.toml").updated(
     {"run.x_end": 60.0, "output.probes": [{"layer": "rail", "x": 40.0}]})
 seeds = list(range(1, 9))

@@ -29,7 +29,10 @@ import metrovib
 from metrovib.assess.spectra import psd_welch
 from metrovib.report.plots import paper_figures
 
-EXAMPLES = Path(__file__).resolve().parents[1]
+try:
+    EXAMPLES = Path(__file__).resolve().parents[1]
+except NameError:  # sphinx-gallery runs the script from its folder, without __file__
+    EXAMPLES = Path.cwd().parent
 results = {}
 for name in ("paper_10ms", "paper_40ms"):
     case = metrovib.load_case(EXAMPLES / f"{name}.toml")

@@ -30,7 +30,10 @@ import numpy as np
 import metrovib
 from metrovib.report.html import write_report
 
-EXAMPLES = Path(__file__).resolve().parents[1]
+try:
+    EXAMPLES = Path(__file__).resolve().parents[1]
+except NameError:  # sphinx-gallery runs the script from its folder, without __file__
+    EXAMPLES = Path.cwd().parent
 train = metrovib.load_case(EXAMPLES / "delhi_metro_train.toml")
 short = train.updated({"run.x_end": train.run.x_start + 20.0,
                        "output.probes": [{"layer": layer, "x": 150.5} for layer in ("rail", "slab", "base")]})

@@ -63,7 +63,10 @@ TRACKS.register("gallery_modulus", ModulusTrack, build_modulus_track, replace=Tr
 # The vehicle, contact and irregularity come from the paper's case; the ``[track]`` table names
 # the new model. Probes on the rail around the wheel's starting point record the static
 # deflection line.
-EXAMPLES = Path(__file__).resolve().parents[1]
+try:
+    EXAMPLES = Path(__file__).resolve().parents[1]
+except NameError:  # sphinx-gallery runs the script from its folder, without __file__
+    EXAMPLES = Path.cwd().parent
 paper = metrovib.load_case(EXAMPLES / "paper_40ms.toml").to_dict()
 modulus = 5.0e7                                   # N/m^2
 x0 = 10.0                                         # m, where the wheel starts
