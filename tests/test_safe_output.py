@@ -300,3 +300,17 @@ def test_a_result_without_the_attribute_is_format_1(tmp_path, short_case):
     with pytest.raises(ResultFormatError, match=r"metrovib_format_version: 'two' is not a format version "
                                                 r"\(allowed: an integer >= 1\)"):
         metrovib.open_result(tmp_path / "bad.nc")
+
+
+def test_sigint_while_report_runs_its_case_exits_130_and_writes_nothing(tmp_path, short_case, monkeypatch):
+    import importlib
+
+    sim = importlib.import_module("metrovib.simulate")
+
+    def interrupted_run(*args, **kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(sim, "simulate", interrupted_run)
+    out = tmp_path / "report.html"
+    res = CliRunner().invoke(app, ["report", str(short_case[0]), "-o", str(out)])
+    assert res.exit_code == 130 and flat("metrovib: interrupted: no output file was written") in flat(res.output)
+    assert files_in(tmp_path) == []

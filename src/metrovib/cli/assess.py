@@ -22,7 +22,7 @@ from rich.table import Table
 
 from .. import roughness  # noqa: F401  (registers the "roughness" irregularity model)
 from ..errors import CaseError
-from .common import console, err, fail, write_outputs
+from .common import check_output, console, err, fail, interrupted, write_outputs
 
 __all__ = ["report", "spectra", "open_checked"]
 
@@ -60,12 +60,16 @@ def report(result_file: Path = typer.Argument(
 
     if output.suffix.lower() not in (".html", ".htm"):
         fail(f"--output: {output.name!r} must end in .html", 2)
-    ds = _run_case(result_file) if result_file.suffix.lower() == ".toml" else open_checked(result_file)
-    ref = None
-    if reference is not None:
-        ref = _run_case(reference) if reference.suffix.lower() == ".toml" else open_checked(reference)
-    text = report_html(ds, source=result_file.name, base_dir=result_file.parent, reference=ref,
-                       reference_source=reference.name if reference is not None else "")
+    check_output(output)
+    try:
+        ds = _run_case(result_file) if result_file.suffix.lower() == ".toml" else open_checked(result_file)
+        ref = None
+        if reference is not None:
+            ref = _run_case(reference) if reference.suffix.lower() == ".toml" else open_checked(reference)
+        text = report_html(ds, source=result_file.name, base_dir=result_file.parent, reference=ref,
+                           reference_source=reference.name if reference is not None else "")
+    except KeyboardInterrupt:
+        interrupted()
     write_outputs([lambda: atomic_write(output, lambda tmp: Path(tmp).write_text(text, encoding="utf-8")) or output])
     console.print(f"wrote {output} ({len(text) / 1e6:.2f} MB)")
 
