@@ -22,42 +22,8 @@ from metrovib import sweep as ms
 
 PLUGIN = Path(__file__).parent / "plugin_pkg" / "mv_userplug.py"
 
-CASE = """
-name = "user-models"
-[plugins]
-modules = ["mv_userplug"]
-[track]
-model = "user_modulus"
-length = 30.0
-element_length = 0.5
-modulus = 5.0e7
-damping = 5.0e4
-[track.rail]
-E = 2.059e11
-I = 3.217e-5
-mass_per_length = 60.64
-[vehicle]
-model = "quarter_car"
-car_body_mass = 5975.0
-bogie_mass = 1240.0
-wheel_mass = 1000.0
-secondary_stiffness = 1.6e5
-secondary_damping = 1.5e4
-primary_stiffness = 1.3e6
-primary_damping = 1.5e4
-[irregularity]
-model = "user_sine"
-amplitude = 2.0e-4
-wavelength = 1.5
-seed = 1
-[run]
-speed = 20.0
-dt = 2.0e-4
-x_start = 5.0
-x_end = 7.0
-[output]
-probes = [ { layer = "rail", x = 15.0 } ]
-"""
+# A case of the plugin's models (also the base of tests/test_sweep_faults.py's case).
+CASE = (Path(__file__).parent / "plugin_pkg" / "user_case.toml").read_text()
 
 
 @pytest.fixture()

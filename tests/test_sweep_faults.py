@@ -27,43 +27,11 @@ from metrovib.sweep.resume import sweep_record
 
 PLUGINS = Path(__file__).parent / "plugin_pkg"
 
-CASE = """
-name = "killable"
-[plugins]
-modules = ["mv_killplug"]
-[track]
-model = "user_modulus"
-length = 30.0
-element_length = 0.5
-modulus = 5.0e7
-damping = 5.0e4
-[track.rail]
-E = 2.059e11
-I = 3.217e-5
-mass_per_length = 60.64
-[vehicle]
-model = "quarter_car"
-car_body_mass = 5975.0
-bogie_mass = 1240.0
-wheel_mass = 1000.0
-secondary_stiffness = 1.6e5
-secondary_damping = 1.5e4
-primary_stiffness = 1.3e6
-primary_damping = 1.5e4
-[irregularity]
-model = "kill_sine"
-amplitude = 2.0e-4
-wavelength = 1.5
-seed = 1
-[run]
-speed = 20.0
-dt = 2.0e-4
-x_start = 5.0
-x_end = 7.0
-engine = "reference"
-[output]
-probes = [ { layer = "rail", x = 15.0 } ]
-"""
+# The plugin test's case (tests/test_plugins.py) with the irregularity that kills its worker, on
+# the reference engine.
+CASE = ((PLUGINS / "user_case.toml").read_text().replace('modules = ["mv_userplug"]', 'modules = ["mv_killplug"]')
+        .replace('model = "user_sine"', 'model = "kill_sine"').replace('name = "user-models"', 'name = "killable"')
+        .replace('x_end = 7.0\n', 'x_end = 7.0\nengine = "reference"\n'))
 
 
 @pytest.fixture(scope="module")
