@@ -34,6 +34,17 @@ def fail(exc, code: int, what: str = "run failed"):
     raise typer.Exit(code)
 
 
+def load_or_fail(path: Path):
+    """The validated case of ``path``, or exit 2 with every problem of the case listed."""
+    from ..config import load_case
+    from ..errors import CaseError
+
+    try:
+        return load_case(path)
+    except CaseError as exc:
+        fail(exc, 2)
+
+
 def interrupted(note: str = "no output file was written"):
     """Report a Ctrl-C (SIGINT) and exit with status 130."""
     err.print(f"[bold yellow]metrovib: interrupted[/]: {note}", highlight=False)
