@@ -100,7 +100,8 @@ def _ground_checks(ground) -> None:
     for i, lay in enumerate(layers):
         nu = (lay.cp ** 2 - 2 * lay.cs ** 2) / (2 * (lay.cp ** 2 - lay.cs ** 2))
         h = getattr(lay, "thickness", None)
-        tab.add_row(str(i), "half-space" if h is None else f"{h:g}", f"{lay.cs:.1f}", f"{lay.cp:.1f}",
+        rest = "half-space" if getattr(soil, "layers", None) is not None else "full space"
+        tab.add_row(str(i), rest if h is None else f"{h:g}", f"{lay.cs:.1f}", f"{lay.cp:.1f}",
                     f"{float(np.real(rayleigh_speed(nu, lay.cs))):.1f}", f"{lay.cs / fmax:.2f}")
     console.print(tab)
     if getattr(soil, "layers", None) is not None:
