@@ -332,6 +332,11 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     _track_checks(case, model, console)
     if case.ground is not None:
         _ground_checks(case.ground)
+        from ..propagation_checks import propagation_warnings
+
+        record = model.n_steps * model.dt
+        for w in propagation_warnings(case.ground, record, model.dt * case.output.every):
+            console.print(f"[bold yellow]warning:[/] {w}", highlight=False)
     if dt_study:
         for name, value in (("--tol", tol), ("--window", window)):
             if not value > 0:
