@@ -146,7 +146,9 @@ def test_ground_models_script_shows_the_free_surface_amplification():
 def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings():
     """The Delhi receivers with the slab track and with a steel-spring FST (f0 7.3 Hz), first 1 s of
     the passage: in the 40 Hz band (5.5 f0, deep in the isolation range) the floor level 10 m aside is
-    lower by more than 6 dB (12.4 dB measured)."""
+    lower by more than 6 dB (12.3 dB with these settings; 16.2 dB with freq_step 0.5 Hz, which
+    `metrovib check` asks for at this 1 s record: the FST's weak 40 Hz band is sensitive to the
+    interpolation of coarse lines and to the ringing at fmax, docs/case-format.md)."""
     from metrovib.propagation import with_receivers
 
     level = {}
