@@ -27,8 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def _cases():
     ex = ROOT / "examples"
     for f in sorted(ex.glob("*.toml")):
-        if f.name.startswith("sweep_"):
-            continue
+        if f.name.startswith("sweep_") or "[track]" not in f.read_text():
+            continue                                   # sweep files and ground files (metrovib propagate)
         case = metrovib.load_case(f)
         yield f.stem, case, "compiled"
         short = case.updated({"run.x_end": min(case.run.x_end, case.run.x_start + 300 * case.run.speed * case.run.dt)})
