@@ -80,7 +80,7 @@ def form_cases(base):
                                                  "rail": {"theory": "timoshenko", "shear_modulus": 7.919e10,
                                                           "shear_coefficient": 0.5329, "area": 7.745e-3}})):
         d = dict(data, track={"length": 120.0, "rayleigh": data["track"]["rayleigh"], **over})
-        out[name] = metrovib.config.case_from_dict(d, EXAMPLES)
+        out[name] = metrovib.case.config.case_from_dict(d, EXAMPLES)
     return out
 
 

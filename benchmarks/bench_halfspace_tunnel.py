@@ -26,8 +26,8 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from metrovib.ground import band_lines, halfspace_point_receptance, third_octave_bands
-from metrovib.ground.presets import CLASSIC_THIN
+from metrovib.ground import band_lines, point_receptance, third_octave_bands
+from metrovib.ground.soil_presets import CLASSIC_THIN
 
 SOIL = dict(model="half_space", axis_depth=16.0, layers=[
     dict(thickness=8.0, shear_wave_speed=180.0, compression_wave_speed=400.0, density=1850.0,
@@ -49,12 +49,12 @@ def main() -> None:
     freqs = np.ravel(lines)
     with tempfile.TemporaryDirectory() as cache_dir:
         t0 = time.perf_counter()
-        H, info = halfspace_point_receptance(CLASSIC_THIN, SOIL, rec, freqs, tol=args.tol,
+        H, info = point_receptance(CLASSIC_THIN, SOIL, rec, freqs, tol=args.tol,
                                              return_info=True, workers=args.workers,
                                              cache_dir=cache_dir)
         cold = time.perf_counter() - t0
         t0 = time.perf_counter()
-        halfspace_point_receptance(CLASSIC_THIN, SOIL, rec, freqs, tol=args.tol, cache_dir=cache_dir)
+        point_receptance(CLASSIC_THIN, SOIL, rec, freqs, tol=args.tol, cache_dir=cache_dir)
         cached = time.perf_counter() - t0
     print(f"{len(freqs)} frequencies ({args.lines} per band, {len(bands)} bands 4-250 Hz) x "
           f"{len(offsets)} surface receivers, tol {args.tol:g}, workers {args.workers}")

@@ -17,7 +17,7 @@ from pathlib import Path
 import metrovib
 from metrovib.model import build_model
 from metrovib.simulate import run_model
-from metrovib.vehicles_full import required_track_length
+from metrovib.vehicle.full_car import required_track_length
 
 CASE = Path(__file__).resolve().parents[1] / "examples" / "delhi_metro_train.toml"
 
@@ -63,8 +63,8 @@ def main() -> None:
     print(f"column solves      {result.counters['column_solves']:,}; contact iterations "
           f"{result.counters['contact_iterations']:,}")
     if not args.no_single:
-        from metrovib.presets import PRESETS
-        from metrovib.vehicles_full import FullCarParams, quarter_car_values
+        from metrovib.case.presets import PRESETS
+        from metrovib.vehicle.full_car import FullCarParams, quarter_car_values
 
         q = quarter_car_values(FullCarParams.model_validate(PRESETS["delhi_metro_car"].table()))
         single = metrovib.case_from_dict({**case.to_dict(), "vehicle": q}, case.base_dir)

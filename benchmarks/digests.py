@@ -7,6 +7,11 @@ For each case (every ``examples/*.toml`` run in full, both engines on a short wi
 of 16 seeds and the benchmark track lengths), the SHA-256 of every result array is recorded. Where
 a digest differs, ``--check`` prints the largest absolute change relative to the static wheel load,
 so an unavoidable change of arithmetic order (<= 1e-12 of the static load) can be told from a bug.
+
+The digests are the bit patterns of one machine's arithmetic: another CPU (SIMD width, FMA), another
+numpy/scipy/numba build or BLAS gives other last bits, in the reference engine too. Record them
+with the code before a change on the machine that checks the change (``--write`` on a clean
+checkout of the base commit, then ``--check`` on the changed tree).
 """
 
 from __future__ import annotations

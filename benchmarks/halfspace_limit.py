@@ -29,8 +29,8 @@ import time
 
 import numpy as np
 
-from metrovib.ground import halfspace_point_receptance, point_receptance
-from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THIN
+from metrovib.ground import point_receptance
+from metrovib.ground.soil_presets import CLASSIC_SOIL, CLASSIC_THIN
 from metrovib.halfspace import LayeredSoilParams
 
 LAYER = dict(shear_wave_speed=309.0, compression_wave_speed=944.0, density=2000.0, loss_factor=0.1)
@@ -50,7 +50,7 @@ def main() -> None:
     ring = np.column_stack([0 * theta, r * np.sin(theta), -r * np.cos(theta)])
     ring = np.vstack([ring, [[0.0, 0.0, A + 1.0]]])                     # last: 1 m above the crown
     t0 = time.perf_counter()
-    # the same full-space solve as the split inside halfspace_point_receptance: H - H0 is exactly
+    # the same full-space solve as the split inside the half-space point_receptance: H - H0 is exactly
     # the reflected part
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, ring, freqs, tol=args.tol)
     print(f"{'depth/R':>8} {'depth [m]':>9} " + " ".join(f"{'eps ' + format(f, 'g') + ' Hz':>11}" for f in freqs)
@@ -60,11 +60,11 @@ def main() -> None:
     for q in ratios:
         D = q * A
         soil = LayeredSoilParams(axis_depth=D, layers=[LAYER])
-        H = halfspace_point_receptance(CLASSIC_THIN, soil, ring, freqs, tol=args.tol)
+        H = point_receptance(CLASSIC_THIN, soil, ring, freqs, tol=args.tol)
         eps = np.sqrt(np.sum(np.abs(H - H0)[:, :-1] ** 2, 1) / np.sum(np.abs(H0[:, :-1]) ** 2, 1))
         crown = np.abs(H[:, -1] / H0[:, -1] - 1)
         top = [[0.0, 0.0, D]]
-        S = np.abs(halfspace_point_receptance(CLASSIC_THIN, soil, top, freqs, tol=args.tol)
+        S = np.abs(point_receptance(CLASSIC_THIN, soil, top, freqs, tol=args.tol)
                    / point_receptance(CLASSIC_THIN, CLASSIC_SOIL, top, freqs, tol=1e-3))[:, 0]
         print(f"{q:8g} {D:9g} " + " ".join(f"{e:11.3f}" for e in eps) + "   "
               + " ".join(f"{20 * np.log10(1 + e):7.2f}" for e in eps) + "   "

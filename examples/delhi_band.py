@@ -7,7 +7,7 @@ mechanisms that can produce it, all computed by metrovib:
 - FRA irregularity: only up to v / 1.524 m = 7.3-9.1 Hz;
 - fastener (support) passing: f_a = v / a and harmonics (a = 0.6 m): 18.5-23.1 Hz, 2 f_a = 37.0-46.3 Hz;
   they move with speed;
-- the coupled wheel-track (P2) resonance (:func:`metrovib.receptance.wheel_track_resonance`), fixed;
+- the coupled wheel-track (P2) resonance (:func:`metrovib.assess.resonance.wheel_track_resonance`), fixed;
 - the track's own resonances, peaks of the rail-to-slab receptance (slab and base on CA mortar and
   HBL, ~118 Hz), fixed.
 
@@ -53,8 +53,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 import metrovib
-from metrovib import receptance as R
-from metrovib import roughness  # noqa: F401  (registers the "roughness" irregularity model)
+from metrovib.assess import receptance as R, resonance as RS
+from metrovib.excitation import roughness  # noqa: F401  (registers the "roughness" irregularity model)
 from metrovib.assess import spectra as S
 from metrovib.assess.metrics import record_band_levels
 from metrovib.track import build_track
@@ -77,9 +77,9 @@ def contact_stiffness(case) -> float:
 def track_mechanisms(case) -> dict:
     """Speed-independent frequencies of a case: P2 and the rail-to-slab receptance peaks [Hz]."""
     track = build_track(case.track)
-    p2 = R.wheel_track_resonance(track, build_vehicle(case.vehicle), contact_stiffness(case), 60.0)
+    p2 = RS.wheel_track_resonance(track, build_vehicle(case.vehicle), contact_stiffness(case), 60.0)
     freqs = np.geomspace(20.0, 500.0, 400)
-    peaks = R.resonance_peaks(freqs, R.receptance(track, "rail", 60.0, freqs, "slab"))
+    peaks = RS.resonance_peaks(freqs, R.receptance(track, "rail", 60.0, freqs, "slab"))
     return {"p2": p2.frequency, "zeta": p2.damping_ratio, "track": [f for f, _ in peaks]}
 
 
@@ -89,7 +89,7 @@ def pad_for_p2(case, f_target: float) -> float:
 
     def gap(log_k):
         track = build_track(case.updated({"track.pad.stiffness": float(np.exp(log_k))}).track)
-        return R.wheel_track_resonance(track, veh, k_c, 60.0).frequency - f_target
+        return RS.wheel_track_resonance(track, veh, k_c, 60.0).frequency - f_target
 
     return float(np.exp(brentq(gap, np.log(5e6), np.log(1e8), xtol=1e-3)))
 

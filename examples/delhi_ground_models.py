@@ -35,7 +35,7 @@ import numpy as np
 
 import metrovib
 from metrovib.propagation import with_receivers
-from metrovib.receivers import GroundSpec
+from metrovib.propagation.ground_keys import GroundSpec
 
 HERE = Path(__file__).resolve().parent
 ALLUVIUM = dict(density=1900.0, loss_factor=0.06)

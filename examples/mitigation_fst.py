@@ -55,7 +55,7 @@ def cases(quick=False):
                           "rayleigh": data["track"].get("rayleigh", {})}
             d["output"] = {"probes": [{"layer": "rail", "x": p["x"]} for p in data["output"]["probes"]],
                            "every": data["output"]["every"]}
-        case = metrovib.config.case_from_dict(d, HERE)
+        case = metrovib.case.config.case_from_dict(d, HERE)
         out[name] = case.updated(form) if isinstance(form, dict) and form else case
     return out
 

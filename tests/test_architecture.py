@@ -21,12 +21,11 @@ import pytest
 from pydantic import BaseModel
 
 import metrovib
-from metrovib.params import Params
-from metrovib.registry import REGISTRIES, TRACKS, RegistryError
+from metrovib.case.params import Params
+from metrovib.case.registry import REGISTRIES, TRACKS, RegistryError
 
 SRC = pathlib.Path(metrovib.__file__).resolve().parent
-FORBIDDEN_IN_ENGINE = ("pydantic", "matplotlib", "metrovib.config", "metrovib.params", "metrovib.registry",
-                       "metrovib.plugins", "typer", "xarray")
+FORBIDDEN_IN_ENGINE = ("pydantic", "matplotlib", "metrovib.case", "typer", "xarray")
 
 
 def _modules():
@@ -95,7 +94,82 @@ def test_the_import_graph_has_no_cycle():
 
 def test_the_graph_walker_sees_lazy_imports():
     """The walker must see imports inside functions, or the cycle test could not fail."""
-    assert "metrovib.report.plots" in GRAPH["metrovib.results"]        # Result.plot imports lazily
+    assert "metrovib.report.plots" in GRAPH["metrovib.results.result"]   # Result.plot imports lazily
+
+
+#: the stages of the chain, in order: a module may import its own stage and earlier ones only
+STAGES = (
+    ("foundation", ("metrovib.errors", "metrovib._version", "metrovib.fem")),
+    ("case", ("metrovib.case",)),
+    ("track, vehicle, excitation", ("metrovib.track", "metrovib.vehicle", "metrovib.excitation")),
+    ("engine", ("metrovib.engine",)),
+    ("model", ("metrovib.model",)),
+    ("results", ("metrovib.results",)),
+    ("assess", ("metrovib.assess",)),
+    ("propagation", ("metrovib.propagation", "metrovib.ground", "metrovib.halfspace")),
+    ("drivers", ("metrovib.simulate", "metrovib.ensemble", "metrovib.dt_study")),
+    ("sweep", ("metrovib.sweep",)),
+    ("report", ("metrovib.report",)),
+    ("cli", ("metrovib.cli",)),
+    ("public API", ("metrovib", "metrovib._compat")),
+)
+#: imports against the stage order, each inside one function and for one stated reason
+UPWARD_ALLOWED = {
+    ("metrovib.results.result", "metrovib.report.plots"): "Result.plot(), a convenience method for the figures",
+}
+
+
+def _stage(module: str) -> int:
+    best = None
+    for i, (_, prefixes) in enumerate(STAGES):
+        for p in prefixes:
+            if module == p or module.startswith(p + "."):
+                if best is None or len(p) > best[1]:
+                    best = (i, len(p))
+    assert best is not None, f"{module} belongs to no stage: add it to STAGES"
+    return best[0]
+
+
+def test_every_module_belongs_to_a_stage():
+    for m in MODULES:
+        _stage(m)
+
+
+def test_no_module_imports_a_later_stage():
+    bad = []
+    for m, targets in GRAPH.items():
+        for t in targets:
+            if _stage(t) > _stage(m) and (m, t) not in UPWARD_ALLOWED:
+                bad.append(f"{m} ({STAGES[_stage(m)][0]}) imports {t} ({STAGES[_stage(t)][0]})")
+    assert not bad, "imports against the stage order:\n" + "\n".join(sorted(bad))
+
+
+def test_the_allowed_upward_imports_are_lazy_and_still_needed():
+    for (m, t), why in UPWARD_ALLOWED.items():
+        assert t in GRAPH[m], f"{m} no longer imports {t}: drop it from UPWARD_ALLOWED"
+        tree = ast.parse(MODULES[m].read_text())
+        top = {a for node in tree.body if isinstance(node, ast.ImportFrom) for a in [node.module or ""]}
+        assert not any(t.endswith(x) for x in top if x), f"{m} imports {t} at module level ({why})"
+
+
+def test_the_top_level_keeps_the_public_api_only():
+    top = sorted(f.name for f in SRC.glob("*.py"))
+    assert top == ["__init__.py", "_compat.py", "_version.py", "dt_study.py", "ensemble.py", "errors.py",
+                   "simulate.py"], top
+
+
+def test_no_two_modules_share_a_name():
+    names = {}
+    for m in MODULES:
+        leaf = m.rpartition(".")[2]
+        names.setdefault(leaf, []).append(m)
+    clash = {k: v for k, v in names.items() if len(v) > 1}
+    assert not clash, clash
+
+
+def test_no_module_is_over_400_lines():
+    long = {m: n for m, f in MODULES.items() if (n := len(f.read_text().splitlines())) > 400}
+    assert not long, long
 
 
 @pytest.mark.parametrize("module", sorted(m for m in MODULES if m.startswith("metrovib.engine")))
@@ -105,7 +179,7 @@ def test_engine_modules_import_no_configuration_schema_registry_or_plotting(modu
     bad |= {f"{m} imports {e}" for m in reach for e in EXTERNAL[m] if e.split(".")[0] in ("pydantic", "matplotlib",
                                                                                          "typer", "xarray")}
     assert not bad, f"{module} reaches {sorted(bad)}"
-    assert all(not t.startswith("metrovib.") or t.startswith(("metrovib.engine", "metrovib.beam", "metrovib.errors"))
+    assert all(not t.startswith("metrovib.") or t.startswith(("metrovib.engine", "metrovib.fem", "metrovib.errors"))
                for t in reach), f"{module} reaches physics or I/O modules: {sorted(reach)}"
 
 
@@ -158,7 +232,7 @@ def _flatten(annotation):
 
 
 SCHEMAS = sorted({s for reg in REGISTRIES.values() for n in reg.names() for s in _nested_models(reg.get(n).params)}
-                 | _nested_models(metrovib.params.RunParams) | _nested_models(metrovib.params.OutputParams),
+                 | _nested_models(metrovib.case.params.RunParams) | _nested_models(metrovib.case.params.OutputParams),
                  key=lambda s: s.__qualname__)
 
 
@@ -211,8 +285,8 @@ def test_build_checks_what_the_builder_returns():
 
 # ---------------------------------------------------------------- docstrings of the public API
 def _public_functions():
-    mods = ["metrovib", "metrovib.assess", "metrovib.receptance", "metrovib.irregularity", "metrovib.static",
-            "metrovib.beam", "metrovib.ground", "metrovib.halfspace", "metrovib.excitation", "metrovib.propagation",
+    mods = ["metrovib", "metrovib.assess", "metrovib.assess.receptance", "metrovib.excitation.irregularity", "metrovib.model.static",
+            "metrovib.fem.elements", "metrovib.ground", "metrovib.halfspace", "metrovib.excitation", "metrovib.propagation",
             "metrovib.track", "metrovib.engine.newmark"]
     seen = {}
     for name in mods:
@@ -240,3 +314,24 @@ def test_public_functions_document_parameters_with_units(name, func):
     for p in params:
         assert p.name in section, f"{name}: parameter {p.name!r} is not documented"
     assert any(u in section for u in UNIT), f"{name}: the Parameters section gives no units"
+
+
+def test_the_architecture_page_lists_every_module():
+    """docs/architecture.md carries the module tree (one line per module) of the package as it is."""
+    page = (SRC.parents[1] / "docs" / "architecture.md").read_text(encoding="utf-8")
+    tree = page.split("src/metrovib/\n", 1)[1].split("```", 1)[0]
+    listed, stack = set(), []
+    for line in tree.splitlines():
+        if not line.strip():
+            continue
+        depth = (len(line) - len(line.lstrip())) // 2 - 1
+        name = line.split()[0]
+        stack = stack[:depth]
+        if name.endswith("/"):
+            stack.append(name[:-1])
+            listed.add(".".join(["metrovib", *stack]))
+        elif name == "__init__.py":
+            listed.add("metrovib")
+        else:
+            listed.add(".".join(["metrovib", *stack, name[:-3]]))
+    assert listed == set(MODULES), (sorted(set(MODULES) - listed), sorted(listed - set(MODULES)))

@@ -14,7 +14,7 @@ import metrovib
 from metrovib import CaseError, case_from_dict, load_case
 from metrovib.cli import app
 from metrovib.errors import key_text
-from metrovib.params import MAX_ELEMENTS, MAX_STEPS
+from metrovib.case.params import MAX_ELEMENTS, MAX_STEPS
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

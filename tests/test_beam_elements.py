@@ -12,7 +12,7 @@ import pytest
 import scipy.linalg as sla
 
 import metrovib
-from metrovib.beam import beam_mass, beam_stiffness, hermite_shape, hermite_shape_dx, layer_matrix
+from metrovib.fem.elements import beam_mass, beam_stiffness, hermite_shape, hermite_shape_dx, layer_matrix
 from metrovib.track import build_track
 
 EI, RHO_A, K_LAYER = 6.6238e6, 60.64, 1.3e9

@@ -256,7 +256,7 @@ def write_raw_case(path: Path, changes: dict) -> Path:
     """Like write_case, but without validation (so the file may be invalid)."""
     import tomli_w
 
-    from metrovib.config import set_dotted
+    from metrovib.case.config import set_dotted
 
     data = tomllib.loads(write_case(path).read_text())
     for k, v in changes.items():
@@ -379,8 +379,8 @@ def failing_writer(exc):
     return write
 
 
-@pytest.mark.parametrize("suffix, target", [(".nc", "metrovib.results.write_netcdf"),
-                                            (".csv", "metrovib.results.write_csv")])
+@pytest.mark.parametrize("suffix, target", [(".nc", "metrovib.results.result.write_netcdf"),
+                                            (".csv", "metrovib.results.result.write_csv")])
 @pytest.mark.parametrize("exc", [OSError("disk full"), KeyboardInterrupt()], ids=["oserror", "interrupt"])
 def test_save_is_atomic(small_result, tmp_path, monkeypatch, suffix, target, exc):
     monkeypatch.setattr(target, failing_writer(exc))

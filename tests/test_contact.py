@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import metrovib
-from metrovib.contact import ContactLaw, build_contact
+from metrovib.vehicle.contact import ContactLaw, build_contact
 from metrovib.engine.contact_solvers import (solve_exact, solve_exact_reference, solve_fixed_point,
                                              solve_fixed_point_reference)
-from metrovib.params import HertzParams, LinearParams
+from metrovib.vehicle.vehicle_params import HertzParams, LinearParams
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 G_N = 9.81
@@ -451,7 +451,7 @@ def test_wheel_rail_force_and_rail_response_grow_with_speed(full_paper_runs):
 
 def test_relaxed_fixed_point_gives_exact_zero_in_lift_off():
     """With relaxation the iterate only decays towards 0; the returned force is the law's value."""
-    from metrovib.contact import ContactLaw
+    from metrovib.vehicle.contact import ContactLaw
     from metrovib.engine.contact_solvers import solve_fixed_point, solve_fixed_point_reference
 
     law = ContactLaw(5.18e-8 ** -1.5, 1.5)

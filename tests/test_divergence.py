@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 import metrovib
 from metrovib.cli import app
-from metrovib.diagnosis import dof_location, likely_cause, newmark_limit
+from metrovib.model.diagnosis import dof_location, likely_cause, newmark_limit
 from metrovib.engine import EngineFailure, run_compiled
 from metrovib.engine.failure import (GROWTH_FACTOR, STATUS_DIVERGED, check_growth, growth_bounds, mid_deflection,
                                      total_load)

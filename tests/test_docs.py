@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from metrovib.schema_doc import keys_table
+from metrovib.report.key_table import keys_table
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "case-format.md"
 
@@ -10,7 +10,7 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "case-format.md"
 def test_case_format_doc_carries_the_generated_key_table():
     text = DOC.read_text(encoding="utf-8")
     missing = [line for line in keys_table().splitlines() if line not in text]
-    assert not missing, "docs/case-format.md is out of date; regenerate with python -m metrovib.schema_doc:\n" \
+    assert not missing, "docs/case-format.md is out of date; regenerate with python -m metrovib.report.key_table:\n" \
         + "\n".join(missing[:10])
 
 

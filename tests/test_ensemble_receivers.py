@@ -50,7 +50,7 @@ def runs(tmp_path_factory):
     """Seeds 1-3 with receivers (disk cache), seed 2 alone without cache, and the computation counts
     (transfer tables, substructure corrections) after each."""
     import metrovib.ground.timedomain as td
-    import metrovib.propagation as prop
+    import metrovib.propagation.invert_force as prop
 
     cache = tmp_path_factory.mktemp("ground-cache")
     case = _case()

@@ -17,7 +17,7 @@ import pytest
 from scipy import signal
 
 import metrovib
-from metrovib import receptance as R
+from metrovib.assess import receptance as R
 from metrovib.excitation import jenkins_p2, rounded_flat_liftoff_speed
 from metrovib.model import build_model
 

@@ -26,7 +26,7 @@ from fuzz_mutations import mutated, profile_text, truncated
 from metrovib import CaseError, SimulationError, case_from_dict, load_case, simulate
 from metrovib import sweep as ms
 from metrovib.cli import app
-from metrovib.irregularity import build_irregularity
+from metrovib.excitation.irregularity import build_irregularity
 from metrovib.model import build_model
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -84,7 +84,7 @@ def loaded(load):
 
 def model_checked(case) -> None:
     """What ``metrovib check`` does after loading: assemble the model, its static state, the checks."""
-    from metrovib.track_checks import end_reflection_rows, mesh_warnings
+    from metrovib.track.mesh_checks import end_reflection_rows, mesh_warnings
 
     try:
         model = build_model(case)

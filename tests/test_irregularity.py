@@ -14,9 +14,9 @@ from scipy.integrate import quad
 from scipy.signal import welch
 
 import metrovib
-from metrovib.irregularity import (FadedProfile, HarmonicProfile, build_irregularity, fra_psd,
-                                   fra_sample, fra_variance)
-from metrovib.params import FRAParams
+from metrovib.excitation.irregularity import (FadedProfile, HarmonicProfile, build_irregularity, fra_psd,
+                                              fra_sample, fra_variance)
+from metrovib.excitation.irregularity_params import FRAParams
 
 # FRA vertical profile roughness, cm^2 rad/m (docs/model.md §6), and Omega_c [rad/m]
 AV_CM2 = {1: 1.2107, 2: 1.0181, 3: 0.6816, 4: 0.5376, 5: 0.2095, 6: 0.0339}

@@ -1,4 +1,4 @@
-"""The propagation checks of ``metrovib check`` (metrovib.propagation_checks): the cut at fmax rings
+"""The propagation checks of ``metrovib check`` (metrovib.propagation.resolution_checks): the cut at fmax rings
 and its ringing leaks into the bands next to fmax of a short record; freq_step against c_s / (20 R)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 import metrovib
 from metrovib.assess import third_octave_levels
 from metrovib.assess.bands import bin_power
-from metrovib.propagation_checks import GIBBS_LINES, propagation_warnings
+from metrovib.propagation.resolution_checks import GIBBS_LINES, propagation_warnings
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -13,9 +13,10 @@ import metrovib
 from metrovib.cli.main import app
 from metrovib.errors import CaseError
 from metrovib.ground import point_receptance
-from metrovib.ground.params import SoilParams, TunnelParams
-from metrovib.propagation import (GroundSpec, PropagationParams, ReceiverParams, _correction_table, propagate,
-                                  propagate_dataset, with_receivers)
+from metrovib.ground.ground_params import SoilParams, TunnelParams
+from metrovib.propagation import (GroundSpec, PropagationParams, ReceiverParams, propagate, propagate_dataset,
+                                  with_receivers)
+from metrovib.propagation.invert_force import _correction_table
 from metrovib.results import open_result
 from metrovib.track import build_track
 
@@ -264,8 +265,8 @@ def test_the_report_shows_the_detailed_building_adjustment_and_its_sources(run_w
     import tomli_w
 
     from metrovib.ground.buildings import SOURCES
-    from metrovib.receiver_levels import receiver_levels
-    from metrovib.report.receivers import _adjustment_parts, _table, receivers_section
+    from metrovib.propagation.receiver_metrics import receiver_levels
+    from metrovib.report.receiver_section import _adjustment_parts, _table, receivers_section
 
     case, _, r = run_with_receivers
     rec = (case.ground.receivers[0].model_copy(update={"building_method": "detailed"}), case.ground.receivers[1])

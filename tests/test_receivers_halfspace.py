@@ -15,7 +15,7 @@ import pytest
 
 import metrovib
 from metrovib.ground import receiver_response
-from metrovib.ground.presets import CLASSIC_THIN
+from metrovib.ground.soil_presets import CLASSIC_THIN
 
 LAYER = dict(shear_wave_speed=309.0, compression_wave_speed=944.0, density=2000.0, loss_factor=0.1)
 FULL = dict(model="full_space", **LAYER)

@@ -9,9 +9,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import metrovib
-from metrovib import receptance as R
+from metrovib.assess import receptance as R, resonance as RS
 from metrovib.engine.newmark import integrate
-from metrovib.params import BeamTrackParams
+from metrovib.track.track_params import BeamTrackParams
 from metrovib.track import build_beam, build_track
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -152,7 +152,7 @@ def test_p2_pole_is_an_eigenvalue_of_the_coupled_system(paper_case):
                                 "output.probes": []})
     tr = build_track(short.track)
     m_w, k_c, x = 900.0, 1.2e9, 6.0
-    res = R.wheel_track_resonance(tr, m_w, k_c, x)
+    res = RS.wheel_track_resonance(tr, m_w, k_c, x)
     poles = _coupled_poles(tr, m_w, k_c, x)
     s_star = -res.damping_ratio * 2 * np.pi * res.frequency + 1j * 2 * np.pi * res.damped_frequency
     nearest = poles[np.argmin(np.abs(poles - s_star))]
@@ -164,8 +164,8 @@ def test_p2_pole_is_an_eigenvalue_of_the_coupled_system(paper_case):
 def test_p2_of_the_paper_case(paper_case, paper_track):
     veh = metrovib.vehicle.build_vehicle(paper_case.vehicle)
     k_c = 1.5 * 76027.5 ** (1 / 3) / paper_case.contact.hertz_constant
-    full = R.wheel_track_resonance(paper_track, veh, k_c, 60.0)
-    mass = R.wheel_track_resonance(paper_track, 900.0, k_c, 60.0)
+    full = RS.wheel_track_resonance(paper_track, veh, k_c, 60.0)
+    mass = RS.wheel_track_resonance(paper_track, 900.0, k_c, 60.0)
     print(f"P2: vehicle {full.frequency:.2f} Hz zeta {full.damping_ratio:.3f}; free mass "
           f"{mass.frequency:.2f} Hz zeta {mass.damping_ratio:.3f}; lumped {mass.lumped_frequency:.2f} Hz")
     assert full.frequency == pytest.approx(mass.frequency, rel=0.02)   # primary spring is soft
@@ -175,6 +175,6 @@ def test_p2_of_the_paper_case(paper_case, paper_track):
 
 
 def test_track_resonances_find_the_layer_modes(paper_track):
-    peaks = R.track_resonances(paper_track, "rail", 60.0, 20.0, 500.0, n=300, response_layer="base")
+    peaks = RS.track_resonances(paper_track, "rail", 60.0, 20.0, 500.0, n=300, response_layer="base")
     f = [p[0] for p in peaks]
     assert any(100 < x < 135 for x in f)          # slab + base bouncing on mortar and HBL

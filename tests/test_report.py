@@ -14,11 +14,12 @@ import typer
 from typer.testing import CliRunner
 
 import metrovib
-from metrovib import assess, roughness
+from metrovib import assess
+from metrovib.excitation import roughness
 from metrovib.assess import assessment as report
 from metrovib.assess.metrics import record_band_levels
-from metrovib.cli import assess as cli_assess
-from metrovib.irregularity import build_irregularity, fra_psd
+from metrovib.cli import assess_commands as cli_assess
+from metrovib.excitation.irregularity import build_irregularity, fra_psd
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CONTRACT = ["probe", "band_centre_hz", "acceleration_level_db", "vlz_weighted_db"]

@@ -14,7 +14,7 @@ import pytest
 import xarray as xr
 
 import metrovib
-from metrovib.result_files import Unsupported, write_csv, write_netcdf
+from metrovib.results.writers import Unsupported, write_csv, write_netcdf
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

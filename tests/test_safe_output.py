@@ -25,8 +25,8 @@ from typer.testing import CliRunner
 import metrovib
 from metrovib.cli.main import app
 from metrovib.errors import OutputError, ResultFormatError
-from metrovib.result_format import RESULT_FORMAT_VERSION
-from metrovib.safeio import atomic_write, check_output_folder
+from metrovib.results.result_format import RESULT_FORMAT_VERSION
+from metrovib.results.safe_output import atomic_write, check_output_folder
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -208,7 +208,7 @@ def test_two_processes_writing_one_result_leave_one_complete_file(tmp_path, shor
 
 # ---------------------------------------------------------------- Ctrl-C
 def test_sigint_inside_the_write_exits_130_and_removes_what_was_written(tmp_path, short_case, monkeypatch):
-    import metrovib.results as results
+    import metrovib.results.result as results
 
     real = results.write_netcdf
 
@@ -224,7 +224,7 @@ def test_sigint_inside_the_write_exits_130_and_removes_what_was_written(tmp_path
 
 
 def test_sigint_during_the_csv_also_removes_the_netcdf_file(tmp_path, short_case, monkeypatch):
-    import metrovib.results as results
+    import metrovib.results.result as results
 
     def interrupted_csv(path, *args, **kw):
         Path(path).write_text("time,contact_force\n0.0,")       # a partial temporary file

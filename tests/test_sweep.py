@@ -20,7 +20,7 @@ from typer.testing import CliRunner
 import metrovib
 from metrovib import ensemble as ensemble_module
 from metrovib import sweep as ms
-from metrovib.cli.sweep import sweep as sweep_cmd, sweep_plot as sweep_plot_cmd
+from metrovib.cli.sweep_commands import sweep as sweep_cmd, sweep_plot as sweep_plot_cmd
 from metrovib.errors import CaseError
 from metrovib.assess.metrics import case_metrics
 from metrovib.sweep.tables import seed_statistics
@@ -240,7 +240,7 @@ def test_a_sweep_killed_with_sigkill_resumes_to_every_case_exactly_once(tmp_path
         f'[axes]\n"run.speed" = [20.0]\n"irregularity.seed" = "1..{n}"\n'
     path = write(tmp_path, text)
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "metrovib.cli.sweep", "sweep", str(path), "-o", str(out), "-w", "2", "-q",
+    cmd = [sys.executable, "-m", "metrovib.cli.sweep_commands", "sweep", str(path), "-o", str(out), "-w", "2", "-q",
            "--ensemble", str(ensemble)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:

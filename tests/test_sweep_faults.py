@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 import metrovib
 from metrovib import sweep as ms
 from metrovib.errors import CaseError
-from metrovib.cli.sweep import app as sweep_app
+from metrovib.cli.sweep_commands import app as sweep_app
 from metrovib.sweep.resume import sweep_record
 
 PLUGINS = Path(__file__).parent / "plugin_pkg"

@@ -10,7 +10,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from metrovib.errors import CaseError
-from metrovib.registry import TRACKS
+from metrovib.case.registry import TRACKS
 
 RAIL = dict(E=2.059e11, I=3.217e-5, mass_per_length=60.64)         # EI = 6.624 MN m^2 (notes §3)
 
@@ -100,7 +100,7 @@ def test_pinned_pinned_frequency_from_receptance():
      "supports.spacing: 0.5 m is not an integer multiple of track.element_length = 0.3 m"),
 ])
 def test_bad_spacing_is_one_clear_error(key, value, message):
-    from metrovib.config import case_from_dict
+    from metrovib.case.config import case_from_dict
     import tomllib
     from pathlib import Path
     data = tomllib.loads((Path(__file__).parents[1] / "examples" / "bench_winkler_static.toml").read_text())
@@ -153,7 +153,7 @@ def _uniform_pad_load(tr, a=0.6):
 def test_fst_total_base_force_matches_the_wavenumber0_chain(support, kb, cb):
     """A uniform harmonic line load on a free-free FST: the total force into the invert against the
     k = 0 chain (per metre), within 1 dB below 100 Hz (notes §7.1); measured < 0.1 dB."""
-    from metrovib.observers import build_observers
+    from metrovib.model.observers import build_observers
     tr = _fst(support)
     obs = build_observers(tr, [])
     f, L = _uniform_pad_load(tr)
@@ -232,7 +232,7 @@ def test_zhai_cut_on_frequencies():
     """Notes §2: the wavenumber-0 chain rail*a / pad / sleeper / ballast / subgrade has cut-ons at
     52.2, 157.1, 262.7 Hz (TTB-2D set); the peaks of the total base force under a uniform load on a
     free-free model, lightly damped, within 2 % (notes §7.3)."""
-    from metrovib.observers import build_observers
+    from metrovib.model.observers import build_observers
     d = {**ZHAI, "length": 36.0, "element_length": 0.3, "ends": "free",
          "pad": dict(stiffness=6.5e7, damping=500.0, spacing=0.6), "subgrade": dict(stiffness=77.5e6, damping=500.0),
          "ballast": dict(mass=531.4, stiffness=137.75e6, damping=500.0, shear_stiffness=7.8e7, shear_damping=0.0)}
@@ -272,7 +272,7 @@ def test_ballasted_static_stiffness_vs_series_chain():
 # --------------------------------------------------------------------------- metrovib check
 def test_decay_length_below_cut_on_is_the_winkler_length():
     """Far below cut-on a beam on a Winkler bed decays as exp(-beta x), beta = (k/4EI)^(1/4)."""
-    from metrovib.track_checks import decay_lengths
+    from metrovib.track.mesh_checks import decay_lengths
     d = dict(model="beam", length=30.0, element_length=0.3, rail=RAIL, foundation=dict(stiffness=5e7))
     tr = track(**d)
     p = TRACKS.get("beam").params.model_validate(d)
@@ -284,7 +284,7 @@ def test_check_warns_on_one_element_per_bay_and_end_reflections():
     from pathlib import Path
     import metrovib
     from metrovib.model import build_model
-    from metrovib.track_checks import end_reflection_rows, mesh_warnings
+    from metrovib.track.mesh_checks import end_reflection_rows, mesh_warnings
     case = metrovib.load_case(Path(__file__).parents[1] / "examples" / "paper_40ms.toml")
     model = build_model(case)
     (w,) = mesh_warnings(case, model.track)
@@ -301,7 +301,7 @@ def test_check_warns_on_one_element_per_bay_and_end_reflections():
 def test_fst_presets_have_their_stated_bounce_frequency(name, f0):
     """f0 = sqrt(k'/(m_slab + m_rail)) / 2 pi of the preset, and the model's lowest slab mode on a
     precast 6 m slab version (free-free segments bounce at f0) within 1 %."""
-    from metrovib.presets import apply_track_presets
+    from metrovib.case.presets import apply_track_presets
     d = apply_track_presets({"preset": name, "length": 36.0, "ends": "free"})
     sup = d.get("bearing") or d["mat"]
     kp = sup["stiffness"] / sup.get("spacing", 1.0)
@@ -316,7 +316,7 @@ def test_fst_presets_have_their_stated_bounce_frequency(name, f0):
 
 
 def test_track_preset_in_a_case_and_unknown_preset():
-    from metrovib.config import case_from_dict
+    from metrovib.case.config import case_from_dict
     import tomllib
     from pathlib import Path
     data = tomllib.loads((Path(__file__).parents[1] / "examples" / "paper_40ms.toml").read_text())
@@ -352,7 +352,7 @@ TIMO_RAIL = dict(RAIL, theory="timoshenko", shear_modulus=G_RAIL, shear_coeffici
 def test_timoshenko_element_properties():
     """Rigid translation and rotation give no force; the translational mass sums to rhoA l;
     phi -> 0 gives the Euler–Bernoulli matrices and the Hermite shape functions."""
-    from metrovib import beam as B
+    from metrovib.fem import elements as B
     l, EI, kga = 0.15, 6.62e6, KAPPA * G_RAIL * A_RAIL
     K = B.timoshenko_stiffness(EI, kga, l)
     assert np.allclose(K @ [1, 0, 1, 0], 0, atol=1e-6) and np.allclose(K @ [0, 1, l, 1], 0, atol=1e-6)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import metrovib
-from metrovib.config import case_from_dict
+from metrovib.case.config import case_from_dict
 from metrovib.errors import CaseError
 
 RAIL = dict(E=2.059e11, I=3.217e-5, mass_per_length=60.64)
@@ -140,7 +140,7 @@ def test_report_with_reference_shows_the_insertion_loss(tmp_path):
     import re
     import typer
     from typer.testing import CliRunner
-    from metrovib.cli import assess as cli_assess
+    from metrovib.cli import assess_commands as cli_assess
     ref = case("slab3_fine", length=36.0, x_start=8.0, x_end=28.0, probes=[("rail", 18.0)])
     fst = case("fst_bearings_precast", length=36.0, x_start=8.0, x_end=28.0, probes=[("rail", 18.0)],
                sections=[dict(x_start=20.0, x_end=24.0, pad=dict(stiffness=2e7))])

@@ -16,15 +16,15 @@ import pytest
 from scipy.integrate import quad
 
 import metrovib
-from metrovib.config import case_from_dict, load_case
+from metrovib.case.config import case_from_dict, load_case
 from metrovib.errors import CaseError
-from metrovib.irregularity import FadedProfile
+from metrovib.excitation.irregularity import FadedProfile
 from metrovib.model import build_model
-from metrovib.presets import PRESETS, apply_presets, preset_summary
+from metrovib.case.presets import PRESETS, apply_presets, preset_summary
 from metrovib.simulate import run_model
-from metrovib.vehicles_full import (FullCarParams, TrainParams, build_full_car, build_train,
-                                    fixed_wheel_frequencies, full_car_closed_form_frequencies,
-                                    quarter_car_values, required_track_length)
+from metrovib.vehicle.full_car import (FullCarParams, TrainParams, build_full_car, build_train,
+                                       fixed_wheel_frequencies, full_car_closed_form_frequencies,
+                                       quarter_car_values, required_track_length)
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 G = 9.81
@@ -116,7 +116,7 @@ def test_fixed_wheel_frequencies_match_closed_forms(name):
     # the car body bounce of the §4 quarter car with fixed wheel equals the full car's
     q = quarter_car_values(p)
     from metrovib.vehicle import build_quarter_car
-    from metrovib.params import QuarterCarParams
+    from metrovib.vehicle.vehicle_params import QuarterCarParams
     fq = fixed_wheel_frequencies(build_quarter_car(QuarterCarParams.model_validate(q)))
     np.testing.assert_allclose(fq, [cf["body_bounce"], cf["bogie_bounce"]], rtol=1e-10)
 
@@ -317,7 +317,7 @@ def test_presets_command_lists_presets():
     import typer
     from typer.testing import CliRunner
 
-    from metrovib.cli.presets import presets
+    from metrovib.cli.preset_commands import presets
 
     app = typer.Typer()
     app.command()(presets)

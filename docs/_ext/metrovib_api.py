@@ -14,20 +14,21 @@ from pathlib import Path
 
 #: (section title, modules) of the reference, in reading order.
 GROUPS = [
-    ("The package", ["metrovib"]),
-    ("Cases, results and errors", ["metrovib.config", "metrovib.params", "metrovib.presets", "metrovib.results",
-                                   "metrovib.errors", "metrovib.schema_doc"]),
-    ("Running", ["metrovib.simulate", "metrovib.ensemble", "metrovib.model", "metrovib.engine"]),
-    ("Track, vehicle and contact", ["metrovib.beam", "metrovib.track", "metrovib.track_forms",
-                                    "metrovib.track_checks", "metrovib.static", "metrovib.vehicle",
-                                    "metrovib.vehicles_full", "metrovib.contact", "metrovib.observers",
-                                    "metrovib.receptance"]),
-    ("Excitation", ["metrovib.irregularity", "metrovib.roughness", "metrovib.excitation"]),
-    ("Ground vibration", ["metrovib.receivers", "metrovib.propagation", "metrovib.ground", "metrovib.halfspace"]),
-    ("Assessment and reports", ["metrovib.assess", "metrovib.assess.assessment", "metrovib.assess.metrics",
-                                "metrovib.report.html", "metrovib.report.insertion_loss"]),
+    ("The package", ["metrovib", "metrovib.simulate", "metrovib.ensemble", "metrovib.dt_study", "metrovib.errors"]),
+    ("Case", ["metrovib.case", "metrovib.case.config", "metrovib.case.params", "metrovib.case.presets",
+              "metrovib.case.registry", "metrovib.case.plugins", "metrovib.report.key_table"]),
+    ("Track, vehicle and contact", ["metrovib.fem.elements", "metrovib.track", "metrovib.track.forms",
+                                    "metrovib.track.mesh_checks", "metrovib.vehicle", "metrovib.vehicle.full_car",
+                                    "metrovib.vehicle.contact"]),
+    ("Excitation", ["metrovib.excitation.irregularity", "metrovib.excitation.roughness", "metrovib.excitation"]),
+    ("Engine and model", ["metrovib.engine", "metrovib.model", "metrovib.model.static", "metrovib.model.observers"]),
+    ("Results", ["metrovib.results"]),
+    ("Assessment", ["metrovib.assess", "metrovib.assess.assessment", "metrovib.assess.metrics",
+                    "metrovib.assess.receptance", "metrovib.assess.resonance"]),
+    ("Ground vibration", ["metrovib.propagation", "metrovib.propagation.ground_keys", "metrovib.ground",
+                          "metrovib.halfspace"]),
     ("Parameter studies", ["metrovib.sweep"]),
-    ("Extending", ["metrovib.registry", "metrovib.plugins"]),
+    ("Reports", ["metrovib.report.html", "metrovib.report.insertion_loss"]),
 ]
 MODULES = [m for _, mods in GROUPS for m in mods]
 

@@ -8,8 +8,8 @@ frequency-domain tools, before any time stepping:
 
 1. the wavelengths of the rail irregularity that a wheel at 40-50 km/h turns into 35-40 Hz;
 2. the fastener (support) passing frequency v / a and its harmonics, which move with speed;
-3. the track receptance (:func:`metrovib.receptance.receptances`) and its resonances;
-4. the coupled wheel-on-rail (P2) resonance (:func:`metrovib.receptance.wheel_track_resonance`),
+3. the track receptance (:func:`metrovib.assess.receptance.receptances`) and its resonances;
+4. the coupled wheel-on-rail (P2) resonance (:func:`metrovib.assess.resonance.wheel_track_resonance`),
    fixed by the unsprung mass, the contact spring and the rail's receptance - and so by the pad
    stiffness;
 
@@ -32,10 +32,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import metrovib
-from metrovib import receptance as R
+from metrovib.assess import receptance as R, resonance as RS
 from metrovib.assess.metrics import record_band_levels
 from metrovib.assess.spectra import psd_welch
-from metrovib.contact import build_contact
+from metrovib.vehicle.contact import build_contact
 from metrovib.track import build_track
 from metrovib.vehicle import build_vehicle
 
@@ -81,7 +81,7 @@ fig, (ax_r, ax_p) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
 for name, k_pad in PADS.items():
     track = build_track(resilient.updated({"track.pad.stiffness": k_pad}).track)
     h = R.receptances(track, "rail", x0, freqs, [("rail", x0), ("slab", x0)])
-    p2[name] = R.wheel_track_resonance(track, vehicle, k_hertz, x0)
+    p2[name] = RS.wheel_track_resonance(track, vehicle, k_hertz, x0)
     line, = ax_r.loglog(freqs, np.abs(h[:, 0]), label=f"{name}: rail point")
     ax_r.loglog(freqs, np.abs(h[:, 1]), ls="--", color=line.get_color(), label=f"{name}: rail → slab")
     ax_p.loglog(p2[name].freqs, np.abs(p2[name].force_per_roughness) / 1e6, color=line.get_color(),
@@ -102,7 +102,7 @@ p2_resilient = p2["resilient pads 17 MN/m"].frequency
 # HBL): the track's own resonances are far from 35-40 Hz. The P2 resonance is at 55.6 Hz with the
 # paper's pads and 37.8 Hz with resilient pads. Which pad stiffness puts P2 in the band?
 pads = np.geomspace(8e6, 1e8, 12)
-p2_of_pad = [R.wheel_track_resonance(build_track(resilient.updated({"track.pad.stiffness": k}).track),
+p2_of_pad = [RS.wheel_track_resonance(build_track(resilient.updated({"track.pad.stiffness": k}).track),
                                      vehicle, k_hertz, x0).frequency for k in pads]
 
 fig, (ax_m, ax_k) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")

@@ -31,8 +31,9 @@ import numpy as np
 from pydantic import Field
 
 import metrovib
-from metrovib.params import BeamSection, BeamTrackParams, NonNegative, Params, Positive, SpringDashpot
-from metrovib.registry import TRACKS
+from metrovib.track.track_params import BeamSection, BeamTrackParams, SpringDashpot
+from metrovib.case.params import NonNegative, Params, Positive
+from metrovib.case.registry import TRACKS
 from metrovib.track import build_beam
 
 

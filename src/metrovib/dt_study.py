@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Case
+from .case.config import Case
 
 __all__ = ["StudyWindow", "Quantity", "DtStudy", "study_window", "window_values", "richardson", "dt_study",
            "WINDOW", "LEAD", "LEVELS"]
@@ -150,7 +150,7 @@ def study_window(case: Case, window: float = WINDOW, lead: float = LEAD) -> Stud
     -------
     StudyWindow
     """
-    from .model import build_model
+    from .model.builder import build_model
 
     if not window > 0 or not lead >= 0:
         raise ValueError(f"window = {window} m must be > 0 and lead = {lead} m >= 0")
@@ -185,7 +185,7 @@ def window_values(case: Case, win: StudyWindow, level: int, engine: str | None =
     -------
     dict
         ``name -> (value, unit)``: peak contact force [kN], peak rail displacement under the
-        wheels (``"rail under wheel peak"``) [mm], each probe's peak |acceleration| and RMS acceleration [m/s^2] over the
+        wheels (``"rail under wheel peak"``) [mm], each probe's peak absolute and RMS acceleration [m/s^2] over the
         window.
 
     Raises
@@ -193,7 +193,7 @@ def window_values(case: Case, win: StudyWindow, level: int, engine: str | None =
     SimulationError
         When a run fails.
     """
-    from .model import build_model, window_model
+    from .model.builder import build_model, window_model
     from .simulate import run_model
 
     m = 2 ** level

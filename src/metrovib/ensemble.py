@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import time as _time
 
-from .config import Case
+from .case.config import Case
 from .engine import EngineFailure, run_compiled, run_compiled_ensemble
 from .engine.driver import output_block
 from .errors import CaseError
-from .model import build_model
-from .results import Result
+from .model.builder import build_model
+from .results.result import Result
 from .simulate import engine_error, initial_outputs, make_result
 
 __all__ = ["simulate_ensemble", "ensemble_receivers", "parse_seeds", "BLOCK"]
@@ -146,8 +146,8 @@ def ensemble_receivers(case: Case, results, *, workers=1, cache_dir=None, progre
     if case.ground is None:
         return list(results)
     from .ground import cache as gcache
-    from .propagation import with_receivers
-    from .track import build_track
+    from .propagation.chain import with_receivers
+    from .track.forms import build_track
 
     track = build_track(case.track)
     out: list[Result] = []

@@ -16,18 +16,18 @@ from typing import Callable
 
 import numpy as np
 
-from .config import Case
-from .diagnosis import dof_location, likely_cause
+from .case.config import Case
+from .case.params import ENGINE_NAMES
 from .engine import EngineFailure, Series, run_compiled, run_reference
 from .engine.failure import GROWTH_FACTOR
 from .errors import SimulationError
-from .params import ENGINE_NAMES
-from .model import Model, build_model
-from .results import Result
+from .model.builder import Model, build_model
+from .model.diagnosis import dof_location, likely_cause
+from .results.result import Result
 
 __all__ = ["simulate", "run_model", "initial_outputs", "make_result", "engine_error", "ENGINES"]
 
-#: the engines by name (the names a case's ``run.engine`` allows, :data:`metrovib.params.ENGINE_NAMES`)
+#: the engines by name (the names a case's ``run.engine`` allows, :data:`metrovib.case.params.ENGINE_NAMES`)
 ENGINES = {"compiled": run_compiled, "reference": run_reference}
 
 log = logging.getLogger(__name__)
@@ -169,6 +169,6 @@ def make_result(model: Model, out: Series, counters: dict) -> Result:
 
 
 def _source_names(model) -> list:
-    from .config import source_keys
+    from .case.config import source_keys
 
     return [f"{k}: {p.model}" for k, p in zip(source_keys(model.case), model.case.irregularities)]

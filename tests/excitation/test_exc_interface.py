@@ -5,8 +5,8 @@ import pytest
 
 from metrovib.excitation import (EXCITATIONS, SCHEMAS, DippedJointParams, Source, TrackSource, WheelFlatParams,
                                  WheelSource, build_source, defect_resolution)
-from metrovib.registry import IRREGULARITIES
-from metrovib.params import Params
+from metrovib.case.registry import IRREGULARITIES
+from metrovib.case.params import Params
 
 MINIMAL = {"german": {}, "chinese": {}, "sncf": {}, "dipped_joint": {"x": 5.0, "depth": 2e-3, "length": 1.0},
            "squat": {"x": 5.0, "depth": 1e-3, "length": 0.04},

@@ -7,7 +7,7 @@ from scipy.integrate import quad
 from metrovib.errors import CaseError
 from metrovib.excitation import RoughnessFileParams, build_source, read_roughness_table, table_psd
 from metrovib.excitation.roughness_file import table_sample
-from metrovib.roughness import ISO3095_LIMIT_DB, band_level_psd
+from metrovib.excitation.roughness import ISO3095_LIMIT_DB, band_level_psd
 
 # 0.4 m ... 0.01 m: 17 bands of the ISO 3095 limit, + 10 dB (an in-service rail)
 BANDS = sorted((lam, lev + 10.0) for lam, lev in ISO3095_LIMIT_DB.items() if lam >= 0.01)[::-1]
@@ -69,7 +69,7 @@ def test_psd_reproduces_each_band_mean_square(tmp_path):
         oc = 2 * np.pi / 10 ** (np.round(10 * np.log10(lam)) / 10)      # nominal 0.315 m -> 10^-0.5 m
         ms = quad(lambda w: table_psd(w, table), oc * 10**-0.05 * (1 + 1e-9), oc * 10**0.05 * (1 - 1e-9))[0]
         assert 10 * np.log10(ms / 1e-12) == pytest.approx(lev, abs=1e-6)
-        # same dB convention as metrovib.roughness: at the centre S = band_level_psd * 0.2316/ln(10^0.1)
+        # same dB convention as metrovib.excitation.roughness: at the centre S = band_level_psd * 0.2316/ln(10^0.1)
         assert table_psd(oc, table) == pytest.approx(band_level_psd(2 * np.pi / oc, lev) * 0.2316 / np.log(10**0.1), rel=1e-3)
     assert table_psd(2 * np.pi / 0.5, table) == 0.0         # beyond the longest band's edge (0.449 m)
 

@@ -7,8 +7,8 @@ from scipy.integrate import quad
 from scipy.signal import welch
 
 from metrovib.excitation import build_source
-from metrovib.excitation.spectra import (BANDS, CHINESE, ChineseParams, GermanParams, SNCFParams, chinese_psd,
-                                         spectrum_psd, spectrum_variance)
+from metrovib.excitation.irregularity_spectra import (BANDS, CHINESE, ChineseParams, GermanParams, SNCFParams,
+                                                      chinese_psd, spectrum_psd, spectrum_variance)
 
 CASES = [("german", "low"), ("german", "high"), ("chinese", None), ("sncf", "good"), ("sncf", "poor")]
 SCHEMA = {"german": GermanParams, "chinese": ChineseParams, "sncf": SNCFParams}

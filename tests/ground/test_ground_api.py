@@ -9,7 +9,7 @@ from metrovib.errors import CaseError
 from metrovib.ground import (BUILDINGS, SoilParams, band_lines, building_adjustment,
                              force_density, line_transfer_mobility, point_receptance,
                              third_octave_bands, velocity_levels)
-from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THIN
+from metrovib.ground.soil_presets import CLASSIC_SOIL, CLASSIC_THIN
 
 
 # ------------------------------------------------------------------ schemas
@@ -161,7 +161,7 @@ def test_a_dask_client_gives_the_serial_transfer_functions():
     from distributed import Client, LocalCluster
 
     from metrovib.ground import point_receptance
-    from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THIN
+    from metrovib.ground.soil_presets import CLASSIC_SOIL, CLASSIC_THIN
 
     rec = [(0.0, 0.0, 12.0), (5.0, 10.0, 0.0)]
     freqs = [10.0, 25.0, 40.0]

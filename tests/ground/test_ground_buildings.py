@@ -1,5 +1,5 @@
 """Building adjustments: the general (flat) and detailed (per-band) methods, their band rule, errors,
-and the floor levels of receivers (metrovib.ground.buildings, metrovib.receiver_levels)."""
+and the floor levels of receivers (metrovib.ground.buildings, metrovib.propagation.receiver_metrics)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from metrovib.errors import CaseError
 from metrovib.ground import BUILDINGS, building_adjustment
 from metrovib.ground.buildings import (DETAILED_BANDS, DETAILED_COUPLING_LOSS, DETAILED_FLOOR_AMPLIFICATION,
                                        SOURCES, band_values)
-from metrovib.ground.params import SoilParams, TunnelParams
-from metrovib.receiver_levels import receiver_levels, receiver_vlz
-from metrovib.receivers import GroundSpec, PropagationParams, ReceiverParams
+from metrovib.ground.ground_params import SoilParams, TunnelParams
+from metrovib.propagation.receiver_metrics import receiver_levels, receiver_vlz
+from metrovib.propagation.ground_keys import GroundSpec, PropagationParams, ReceiverParams
 
 EXACT = 10.0 ** (np.arange(7, 26) / 10)          # exact base-10 centres of the 5-315 Hz bands
 ANC = [10, 10, 10, 10, 10, 10, 10, 11, 11, 11, 10, 9, 9, 0, 0, 0, 0, 0, 0]

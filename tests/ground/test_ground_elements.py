@@ -8,9 +8,9 @@ from metrovib.ground.bessel import i_ratios, k_ratios
 from metrovib.ground.cavity import cavity_stiffness
 from metrovib.ground.coupled import System, interface_displacement, soil_field
 from metrovib.ground.media import Medium, soil_medium
-from metrovib.ground.params import SoilParams, TunnelParams
+from metrovib.ground.ground_params import SoilParams, TunnelParams
 from metrovib.ground.shell import flugge_stiffness, in_vacuo_frequencies
-from metrovib.ground.presets import CLASSIC_SOIL
+from metrovib.ground.soil_presets import CLASSIC_SOIL
 from metrovib.ground.stokes import kelvin, stokes
 
 Z = np.array([0.05 + 0.02j, 0.9 + 2.0j, 35.0 + 4.0j, 0.01 + 0.3j])

@@ -12,10 +12,9 @@ import pytest
 import metrovib.ground.halfspace_tunnel as ht
 import metrovib.ground.hs_wavenumber as hw
 from metrovib.errors import CaseError
-from metrovib.ground import (System, halfspace_line_receptance, halfspace_point_receptance,
-                             line_receptance, point_receptance)
-from metrovib.ground.params import soil_params
-from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THIN
+from metrovib.ground import System, line_receptance, point_receptance
+from metrovib.ground.ground_params import soil_params
+from metrovib.ground.soil_presets import CLASSIC_SOIL, CLASSIC_THIN
 from metrovib.halfspace import LayeredSoilParams, point_load_response
 
 FS = soil_params(CLASSIC_SOIL)
@@ -43,12 +42,12 @@ def test_fictitious_forces_reproduce_pip_field_in_full_space():
     f = [10.0, 40.0]
     soil = homogeneous(30.0)
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, f, tol=1e-3)
-    H1, info = halfspace_point_receptance(CLASSIC_THIN, soil, rec, f, tol=3e-3, green="full_space",
+    H1, info = point_receptance(CLASSIC_THIN, soil, rec, f, tol=3e-3, green="full_space",
                                           return_info=True)
     assert np.all(info["converged"])
     assert np.max(np.abs(H1 / H0 - 1)) < 3e-3
     L0 = line_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, f, tol=1e-3)
-    L1 = halfspace_line_receptance(CLASSIC_THIN, soil, rec, f, tol=3e-3, green="full_space")
+    L1 = line_receptance(CLASSIC_THIN, soil, rec, f, tol=3e-3, green="full_space")
     assert np.max(np.abs(L1 / L0 - 1)) < 3e-3
 
 
@@ -77,7 +76,7 @@ def test_point_force_via_circle_equals_layered_green_function():
         LAYER])
     rec = np.array([[0.0, 0.0, D], [0.0, 10.0, D], [5.0, 5.0, D], [0.0, 0.0, 10.0]])
     f = [10.0, 40.0]
-    H = halfspace_point_receptance(System.free_field(FS, 3.0), soil, rec, f, tol=3e-3)
+    H = point_receptance(System.free_field(FS, 3.0), soil, rec, f, tol=3e-3)
     rr = np.column_stack([rec[:, 0], rec[:, 1], D - rec[:, 2]])
     ref = point_load_response(soil, D + 3.0, rr, f, tol=1e-5).displacement[..., 2]
     assert np.max(np.abs(H / ref - 1)) < 3e-3
@@ -86,8 +85,8 @@ def test_point_force_via_circle_equals_layered_green_function():
 def test_split_layers_equal_homogeneous_half_space():
     """Homogeneous soil cut into 8 identical 2 m layers above the tunnel = one half-space."""
     rec = np.array([[0.0, 0.0, 20.0], [0.0, 12.0, 20.0], [4.0, 6.0, 10.0]])
-    H1 = halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), rec, [30.0], tol=1e-2)
-    H8 = halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0, 8), rec, [30.0], tol=1e-2)
+    H1 = point_receptance(CLASSIC_THIN, homogeneous(20.0), rec, [30.0], tol=1e-2)
+    H8 = point_receptance(CLASSIC_THIN, homogeneous(20.0, 8), rec, [30.0], tol=1e-2)
     assert np.max(np.abs(H8 / H1 - 1)) < 1e-7
 
 
@@ -102,7 +101,7 @@ def test_deep_tunnel_approaches_full_space():
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, f, tol=1e-3)
     dev = {}
     for D in (30.0, 120.0):
-        H = halfspace_point_receptance(CLASSIC_THIN, homogeneous(D), rec, f, tol=3e-3)
+        H = point_receptance(CLASSIC_THIN, homogeneous(D), rec, f, tol=3e-3)
         dev[D] = np.max(np.abs(db(H / H0)))
     assert dev[120.0] < 0.1
     assert dev[30.0] > 3 * dev[120.0]
@@ -120,7 +119,7 @@ def test_surface_static_limit_mindlin_over_kelvin():
     D = 20.0
     rec = np.array([[0.0, 0.0, D]])
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, [0.5], tol=1e-3)
-    H = halfspace_point_receptance(CLASSIC_THIN, homogeneous(D), rec, [0.5], tol=3e-3)
+    H = point_receptance(CLASSIC_THIN, homogeneous(D), rec, [0.5], tol=3e-3)
     ratio = abs(H[0, 0] / H0[0, 0])
     assert abs(ratio / (3 - 2 * FS.nu) - 1) < 0.02
 
@@ -133,14 +132,14 @@ def test_convergence_with_tolerance_and_circle_points(monkeypatch):
     soil = homogeneous(15.0)
     rec = np.array([[0.0, 0.0, 15.0], [0.0, 15.0, 15.0], [5.0, 5.0, 15.0]])
     f = [40.0]
-    Hc, ic = halfspace_point_receptance(CLASSIC_THIN, soil, rec, f, tol=1e-2, return_info=True)
-    Hf, jf = halfspace_point_receptance(CLASSIC_THIN, soil, rec, f, tol=1e-3, return_info=True)
+    Hc, ic = point_receptance(CLASSIC_THIN, soil, rec, f, tol=1e-2, return_info=True)
+    Hf, jf = point_receptance(CLASSIC_THIN, soil, rec, f, tol=1e-3, return_info=True)
     assert np.all(ic["converged"]) and np.all(jf["converged"])
     assert np.max(np.abs(Hc / Hf - 1)) < 1e-2
     assert jf["n_xi"][0] >= ic["n_xi"][0] and jf["n_modes"][0] >= ic["n_modes"][0]
     rule = ht._circle_for
     monkeypatch.setattr(ht, "_circle_for", lambda *a: 2 * rule(*a))
-    H2, i2 = halfspace_point_receptance(CLASSIC_THIN, soil, rec, f, tol=1e-3, return_info=True)
+    H2, i2 = point_receptance(CLASSIC_THIN, soil, rec, f, tol=1e-3, return_info=True)
     assert i2["n_circle"][0] == 2 * jf["n_circle"][0]
     assert np.max(np.abs(H2 / Hf - 1)) < 1e-4
 
@@ -149,20 +148,20 @@ def test_convergence_with_tolerance_and_circle_points(monkeypatch):
 
 def test_inputs_are_checked():
     with pytest.raises(CaseError, match="cuts the tunnel"):
-        halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0, 1, h=18.0), [[0, 0, 20.0]], [10.0])
+        point_receptance(CLASSIC_THIN, homogeneous(20.0, 1, h=18.0), [[0, 0, 20.0]], [10.0])
     with pytest.raises(CaseError, match="inside the tunnel or its lining"):
-        halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 1.0, 0.0]], [10.0])
+        point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 1.0, 0.0]], [10.0])
     with pytest.raises(CaseError, match="above the surface"):
-        halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 0, 21.0]], [10.0])
+        point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 0, 21.0]], [10.0])
     with pytest.raises(CaseError, match="below the surface"):
-        halfspace_point_receptance(CLASSIC_THIN, homogeneous(2.0), [[0, 0, 2.0]], [10.0])
+        point_receptance(CLASSIC_THIN, homogeneous(2.0), [[0, 0, 2.0]], [10.0])
 
 
 def test_cache_round_trip(tmp_path):
     soil = dict(model="half_space", axis_depth=15.0, layers=[LAYER])
     rec = [[0.0, 0.0, 15.0], [0.0, 10.0, 15.0]]
-    H1 = halfspace_point_receptance(CLASSIC_THIN, soil, rec, [20.0], tol=1e-2, cache_dir=tmp_path)
-    H2, info = halfspace_point_receptance(CLASSIC_THIN, soil, rec, [20.0], tol=1e-2,
+    H1 = point_receptance(CLASSIC_THIN, soil, rec, [20.0], tol=1e-2, cache_dir=tmp_path)
+    H2, info = point_receptance(CLASSIC_THIN, soil, rec, [20.0], tol=1e-2,
                                           cache_dir=tmp_path, return_info=True)
     assert info.get("cached") and np.array_equal(H1, H2)
 
@@ -175,7 +174,7 @@ def test_free_surface_doubles_near_vertical_arrivals():
     soil = homogeneous(D)
     f = [40.0, 80.0]
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, [[0.0, 0.0, D]], f, tol=1e-3)
-    H = halfspace_point_receptance(CLASSIC_THIN, soil, [[0.0, 0.0, D]], f, tol=3e-3)
+    H = point_receptance(CLASSIC_THIN, soil, [[0.0, 0.0, D]], f, tol=3e-3)
     ratio = np.abs(H / H0)[:, 0]
     assert np.all(np.abs(ratio - 2.0) < 0.1)
 
@@ -187,7 +186,7 @@ def test_reflected_field_at_the_tunnel_fades_with_depth():
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, [10.0], tol=1e-3)
     eps = {}
     for D in (12.0, 40.0):
-        H = halfspace_point_receptance(CLASSIC_THIN, homogeneous(D), rec, [10.0], tol=1e-2)
+        H = point_receptance(CLASSIC_THIN, homogeneous(D), rec, [10.0], tol=1e-2)
         eps[D] = abs(H[0, 0] / H0[0, 0] - 1)
     assert eps[12.0] > 0.3 and eps[40.0] < 0.05
 
@@ -227,3 +226,30 @@ def test_eta_quadrature_matches_transfer_2p5d_at_one_wavenumber():
     G = G[0].reshape(depth.size, 3, ys.size, 3, 3)                 # (src depth, rec, point, a, b)
     ref = np.array([sum(G[ds[p], r, p, 2] @ Fs[p] for p in range(ys.size)) for r in range(3)])
     assert np.max(np.abs(mine / ref - 1)) < 2e-3
+
+
+def test_point_receptance_dispatches_on_the_soil_model_and_the_old_names_warn():
+    """One public function per concept: a half-space soil reaches the half-space solution, the
+    0.1 names give the same numbers with a DeprecationWarning, bad combinations name the key."""
+    import metrovib.ground as g
+    from metrovib.ground.halfspace_tunnel import halfspace_point_receptance as hs_point
+    from metrovib.ground.transfer import fullspace_point_receptance
+
+    soil = homogeneous(20.0)
+    rec = [[0.0, 4.0, 20.0]]
+    H = g.point_receptance(CLASSIC_THIN, soil, rec, [10.0], tol=1e-2)
+    np.testing.assert_array_equal(H, hs_point(CLASSIC_THIN, soil, rec, [10.0], tol=1e-2))
+    H_dict = g.point_receptance(CLASSIC_THIN, soil.model_dump(), rec, [10.0], tol=1e-2)
+    np.testing.assert_array_equal(H_dict, H)
+    with pytest.warns(DeprecationWarning, match="point_receptance"):
+        np.testing.assert_array_equal(g.halfspace_point_receptance(CLASSIC_THIN, soil, rec, [10.0], tol=1e-2), H)
+    with pytest.warns(DeprecationWarning, match="line_receptance"):
+        g.halfspace_line_receptance(CLASSIC_THIN, soil, rec, [10.0], tol=1e-2)
+    Hf = g.point_receptance(CLASSIC_THIN, CLASSIC_SOIL, [[0.0, 4.0, 6.0]], [10.0])
+    np.testing.assert_array_equal(Hf, fullspace_point_receptance(CLASSIC_THIN, CLASSIC_SOIL, [[0.0, 4.0, 6.0]], [10.0]))
+    with pytest.raises(CaseError, match="component"):
+        g.point_receptance(CLASSIC_THIN, soil, rec, [10.0], component="horizontal")
+    with pytest.raises(CaseError, match="green"):
+        g.point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, [10.0], green="layered")
+    with pytest.raises(CaseError, match="soil.model"):
+        g.point_receptance(CLASSIC_THIN, {"model": "rock"}, rec, [10.0])

@@ -11,10 +11,9 @@ import pytest
 import metrovib.ground.halfspace_tunnel as ht
 import metrovib.ground.hs_split as hs
 from metrovib.errors import CaseError
-from metrovib.ground import (System, halfspace_line_receptance, halfspace_point_receptance,
-                             line_receptance, point_receptance)
-from metrovib.ground.params import soil_params
-from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THIN
+from metrovib.ground import System, line_receptance, point_receptance
+from metrovib.ground.ground_params import soil_params
+from metrovib.ground.soil_presets import CLASSIC_SOIL, CLASSIC_THIN
 from metrovib.halfspace import LayeredSoilParams, point_load_response
 
 FS = soil_params(CLASSIC_SOIL)
@@ -35,7 +34,7 @@ def test_level_receivers_without_tunnel_equal_the_layered_point_force():
     soil = LayeredSoilParams(axis_depth=D, layers=[dict(SOFT, thickness=8.0), LAYER])
     z = np.array([-6.0, -3.0, -1.0, 0.0, 2.0, 3.0, 4.5, 6.0])
     rec = np.column_stack([0 * z, np.full(z.size, 10.0), z])
-    H, info = halfspace_point_receptance(System.free_field(FS, 3.0), soil, rec, [30.0], tol=1e-2,
+    H, info = point_receptance(System.free_field(FS, 3.0), soil, rec, [30.0], tol=1e-2,
                                          return_info=True)
     assert np.all(info["converged"])
     rr = np.column_stack([rec[:, 0], rec[:, 1], D - z])
@@ -51,12 +50,12 @@ def test_deep_tunnel_receiver_level_with_the_axis_approaches_full_space():
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, [40.0], tol=1e-3)
     dev = {}
     for D in (15.0, 60.0, 120.0):
-        H = halfspace_point_receptance(CLASSIC_THIN, homogeneous(D), rec, [40.0], tol=3e-3)
+        H = point_receptance(CLASSIC_THIN, homogeneous(D), rec, [40.0], tol=3e-3)
         dev[D] = np.max(np.abs(H / H0 - 1))
     assert dev[15.0] > dev[60.0] > dev[120.0]
     assert dev[15.0] > 0.02 and dev[120.0] < 3e-3
     L0 = line_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec[:1], [40.0], tol=1e-3)
-    L = halfspace_line_receptance(CLASSIC_THIN, homogeneous(120.0), rec[:1], [40.0], tol=3e-3)
+    L = line_receptance(CLASSIC_THIN, homogeneous(120.0), rec[:1], [40.0], tol=3e-3)
     assert abs(L[0, 0] / L0[0, 0] - 1) < 1e-2
 
 
@@ -74,10 +73,10 @@ def test_no_jump_across_the_source_depth_band(monkeypatch):
     rec = np.column_stack([0 * z, np.full(z.size, 10.0), z])
     f, tol = [20.0], 3e-3
     H0 = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, f, tol=1e-4)[0]
-    H = halfspace_point_receptance(CLASSIC_THIN, homogeneous(D), rec, f, tol=tol)[0]
+    H = point_receptance(CLASSIC_THIN, homogeneous(D), rec, f, tol=tol)[0]
     ends = [0, z.size - 1]
     monkeypatch.setattr(hs, "SPLIT_GAP", 1.5)
-    Hs = halfspace_point_receptance(CLASSIC_THIN, homogeneous(D), rec[ends], f, tol=tol)[0]
+    Hs = point_receptance(CLASSIC_THIN, homogeneous(D), rec[ends], f, tol=tol)[0]
     scale = np.max(np.abs(H))
     assert np.max(np.abs(Hs - H[ends])) < 2 * tol * scale
     refl = H - H0
@@ -91,8 +90,8 @@ def test_level_receiver_converges_in_both_wavenumbers(monkeypatch):
     tol."""
     soil = homogeneous(15.0)
     rec = [[5.0, 10.0, 0.0], [0.0, 10.0, 1.0]]
-    H, info = halfspace_point_receptance(CLASSIC_THIN, soil, rec, [40.0], tol=1e-2, return_info=True)
-    Ht, it = halfspace_point_receptance(CLASSIC_THIN, soil, rec, [40.0], tol=1e-3, return_info=True)
+    H, info = point_receptance(CLASSIC_THIN, soil, rec, [40.0], tol=1e-2, return_info=True)
+    Ht, it = point_receptance(CLASSIC_THIN, soil, rec, [40.0], tol=1e-3, return_info=True)
     assert np.all(info["converged"]) and np.all(it["converged"])
     assert it["n_xi"][0] > info["n_xi"][0]
     assert np.max(np.abs(H / Ht - 1)) < 1e-2
@@ -104,7 +103,7 @@ def test_level_receiver_converges_in_both_wavenumbers(monkeypatch):
         return np.concatenate([nodes, nodes[-1] + h * np.arange(1, 4 * (nodes.size // 4) + 1)])
 
     monkeypatch.setattr(ht, "grid", finer)
-    Hf, jf = halfspace_point_receptance(CLASSIC_THIN, soil, rec, [40.0], tol=1e-3, return_info=True)
+    Hf, jf = point_receptance(CLASSIC_THIN, soil, rec, [40.0], tol=1e-3, return_info=True)
     assert jf["xi_max"][0] > 1.9 * it["xi_max"][0]
     assert np.max(np.abs(Hf / Ht - 1)) < 1e-3 / 3
 
@@ -113,9 +112,9 @@ def test_receivers_inside_the_lining_are_refused():
     with pytest.raises(CaseError, match=r"receivers.0: \(y, z\) = \(2.0, 1.0\) m is at 2.236 m from "
                                         r"the tunnel axis, inside the tunnel or its lining; allowed: "
                                         r"distance > 3.0 m"):
-        halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 2.0, 1.0]], [10.0])
+        point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 2.0, 1.0]], [10.0])
     with pytest.raises(CaseError, match="inside the tunnel or its lining"):
-        halfspace_point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 0.0, -3.0]], [10.0])
+        point_receptance(CLASSIC_THIN, homogeneous(20.0), [[0, 0.0, -3.0]], [10.0])
 
 
 def test_split_only_near_the_tunnel_in_its_layer():

@@ -5,10 +5,10 @@ import pytest
 
 from metrovib.ground import System, point_receptance, line_receptance, stokes
 from metrovib.ground.media import soil_medium
-from metrovib.ground.params import SoilParams, TunnelParams
-from metrovib.ground.receivers import group_receivers
+from metrovib.ground.ground_params import SoilParams, TunnelParams
+from metrovib.ground.receiver_groups import group_receivers
 from metrovib.ground.synthesis import synthesize
-from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THICK, CLASSIC_THIN
+from metrovib.ground.soil_presets import CLASSIC_SOIL, CLASSIC_THICK, CLASSIC_THIN
 
 # (x, y, z) [m]: above, above and along, side, below-side, straight below
 RECEIVERS = np.array([[0, 0, 10.0], [5, 0, 10], [0, 10, 0], [0, -6, -8.0], [0, 0, -20]])

@@ -6,8 +6,8 @@ from scipy.fft import rfft, rfftfreq
 
 from metrovib.errors import CaseError
 from metrovib.ground import System, kelvin, point_receptance, receiver_response
-from metrovib.ground.params import SoilParams
-from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THIN
+from metrovib.ground.ground_params import SoilParams
+from metrovib.ground.soil_presets import CLASSIC_SOIL, CLASSIC_THIN
 
 
 def _moving_force(F0, v, x0, dt, n, x_nodes):

@@ -174,7 +174,7 @@ def test_2p5d_transfer_inverts_to_the_point_load_response():
     """Independent routes: the inverse x-transform of the 2.5D transfer (Cartesian kernels, xi_y
     then xi_x integrals) equals the Hankel-route response for all 9 force/displacement pairs, on
     the two-layer soil, source at 6 m, receiver on the surface at (3, 6)."""
-    from metrovib.halfspace.quadrature import integrate_to_infinity
+    from metrovib.halfspace.adaptive_quadrature import integrate_to_infinity
 
     soil = two_layer()
     f, zs, x, y = 20.0, 6.0, 3.0, 6.0

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Literal
 
 from mv_userplug import PhasedSine, build_sine
-from metrovib.registry import IRREGULARITIES
+from metrovib.case.registry import IRREGULARITIES
 
 
 class KillSine(PhasedSine):

@@ -8,9 +8,9 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from metrovib.params import BeamSection, BeamTrackParams, NonNegative, Params, Positive, SpringDashpot
-from metrovib.registry import IRREGULARITIES, TRACKS
-from metrovib.track import build_beam
+from metrovib.case import NonNegative, Params, Positive
+from metrovib.case.registry import IRREGULARITIES, TRACKS
+from metrovib.track import BeamSection, BeamTrackParams, SpringDashpot, build_beam
 
 
 class ModulusTrack(Params):

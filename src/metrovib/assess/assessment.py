@@ -7,7 +7,7 @@ HTML: :mod:`metrovib.report.html`):
 - :func:`assess` computes everything the report shows: per-probe one-third-octave levels, VLz,
   VLz,max, W_k-weighted acceleration, FTA velocity level, dominant frequencies
   (:func:`probe_levels`); the excitation mechanisms (fastener passing harmonics, the P2
-  wheel-track resonance, track resonances and receptances, from :mod:`metrovib.receptance`:
+  wheel-track resonance, track resonances and receptances, from :mod:`metrovib.assess.receptance`:
   :func:`mechanisms`); the irregularity PSD against its target spectrum; the force series;
 - :func:`band_table` is the one-third-octave table (``metrovib spectra``).
 
@@ -128,7 +128,7 @@ def rebuild_case(ds, base_dir="."):
     irregularity is replaced by ``none``: the track, vehicle and contact are what the assessment
     needs from it.
     """
-    from ..config import case_from_dict
+    from ..case.config import case_from_dict
     from ..errors import CaseError
 
     data = tomllib.loads(ds.attrs["case"])
@@ -169,9 +169,10 @@ def probe_levels(ds, i: int) -> ProbeLevels:
 
 def mechanisms(case, ds=None, x=None) -> Mechanisms:
     """Passing frequency, P2 resonance, track resonances and receptances of a case (no time stepping)."""
-    from .. import receptance as R
-    from ..track import build_track
-    from ..vehicle import build_vehicle
+    from ..track.forms import build_track
+    from ..vehicle.quarter_car import build_vehicle
+    from . import receptance as R
+    from . import resonance as RS
 
     track = build_track(case.track)
     veh = build_vehicle(case.vehicle)
@@ -183,7 +184,7 @@ def mechanisms(case, ds=None, x=None) -> Mechanisms:
     p2, k_c = None, float("nan")
     if veh.prescribed_force is None:
         k_c = _contact_stiffness(case, veh, ds)
-        p2 = R.wheel_track_resonance(track, veh, k_c, x)
+        p2 = RS.wheel_track_resonance(track, veh, k_c, x)
     return Mechanisms(speed=case.run.speed, support_spacing=spacing, contact_layer=track.contact_layer,
                       passing_frequency=case.run.speed / spacing if np.isfinite(spacing) else np.nan,
                       p2=p2, track_resonances=res, contact_stiffness=k_c, static_stiffness=k_s,
@@ -197,7 +198,8 @@ def _receptance_curves(track, x, freqs):
     receptance over a support at ``x`` and mid-bay, transfer receptances rail -> each lower
     layer); ``peaks`` maps a layer to its resonance peaks ``[(f [Hz], |H| [m/N])]``.
     """
-    from .. import receptance as R
+    from . import receptance as R
+    from . import resonance as RS
 
     top = track.contact_layer
     bay = track.fastener_spacing if np.isfinite(track.fastener_spacing) else track.element_length
@@ -206,16 +208,16 @@ def _receptance_curves(track, x, freqs):
     mid = R.receptance(track, top, x + bay / 2, freqs)
     rec = {f"{top} point, over a support (x = {x:g} m)": over[:, 0],
            f"{top} point, mid-bay (x = {x + bay / 2:g} m)": mid}
-    res = {top: R.resonance_peaks(freqs, over[:, 0])}
+    res = {top: RS.resonance_peaks(freqs, over[:, 0])}
     for j, lay in enumerate(layers[1:], start=1):
         rec[f"transfer {top} → {lay}"] = over[:, j]
-        res[lay] = R.resonance_peaks(freqs, over[:, j])
+        res[lay] = RS.resonance_peaks(freqs, over[:, j])
     return rec, res
 
 
 def _contact_stiffness(case, veh, ds=None) -> float:
     """Contact stiffness [N/m] linearised at the static wheel load (from the result if it has it)."""
-    from ..contact import build_contact
+    from ..vehicle.contact import build_contact
 
     law = build_contact(case.contact)
     p0 = float(ds.attrs.get("counter_static_contact_force", np.nan)) if ds is not None else np.nan
@@ -248,7 +250,7 @@ def target_psd(irregularity, omega):
     roughness; ``german``, ``chinese``, ``sncf``: their spectra in their bands; a tuple of sources:
     the sum of their targets; other models have no target (None).
     """
-    from ..irregularity import fra_psd
+    from ..excitation.irregularity import fra_psd
 
     om = np.asarray(omega, dtype=float)
 
@@ -270,7 +272,7 @@ def target_psd(irregularity, omega):
     elif p.model == "fra":
         s, inside = band(p.wavelength_min, p.wavelength_max, fra_psd(om, p.grade))
     elif p.model == "roughness":
-        from ..roughness import roughness_psd
+        from ..excitation.roughness import roughness_psd
         s, inside = band(p.wavelength_min, p.wavelength_max, roughness_psd(om, p.spectrum, p.offset_db))
         if p.fra_grade:
             s2, in2 = band(p.fra_wavelength_min, p.fra_wavelength_max, fra_psd(om, p.fra_grade))
@@ -294,7 +296,7 @@ def _profile(ds, case) -> dict:
                                                   else case.irregularity, om))
     p = case.irregularity
     if p.model == "fra":
-        from ..irregularity import fra_variance
+        from ..excitation.irregularity import fra_variance
         out["sigma_target"] = float(np.sqrt(fra_variance(p.grade, p.wavelength_min, p.wavelength_max)))
     return out
 
@@ -303,8 +305,8 @@ def excitation_sources(ds, case) -> list:
     """One dict per excitation source: ``key``, ``model``, ``where`` (text), ``extent`` (x range [m]
     of a local rail defect, else None) and ``peak`` (largest contact force [N] while a wheel is on
     the defect, or, for a wheel defect, within its half-width of a pass; None for spectra)."""
-    from ..config import source_keys
-    from ..irregularity import build_irregularity
+    from ..case.config import source_keys
+    from ..excitation.irregularity import build_irregularity
 
     xw = ds["wheel_position"].values
     p = ds["contact_force"].values
@@ -370,7 +372,7 @@ def assess(ds, base_dir=".") -> Assessment:
 
 
 def _contact_layer(case) -> str:
-    from ..track import build_track
+    from ..track.forms import build_track
 
     return build_track(case.track).contact_layer
 

@@ -11,7 +11,7 @@ from rich.table import Table
 from ..dt_study import WINDOW as DT_WINDOW
 from ..errors import CaseError, SimulationError
 from .common import console, fail, load_or_fail
-from .dt_study import output_resolution, print_dt_study
+from .dt_study_tables import output_resolution, print_dt_study
 
 
 def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
@@ -22,8 +22,8 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
                                        "wheel around the probes [m] (plus the wheel span)")):
     """Validate a case; print it resolved, the model size and the time-step check."""
     from ..engine.banded import half_bandwidth
-    from ..model import build_model, wheel_frequency
-    from ..vehicles_full import required_track_length
+    from ..model.builder import build_model, wheel_frequency
+    from ..vehicle.full_car import required_track_length
 
     case = load_or_fail(case_file)
     console.print(f"[bold green]{case_file}: valid[/]")
@@ -65,7 +65,7 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     _track_checks(case, model, console)
     if case.ground is not None:
         _ground_checks(case.ground)
-        from ..propagation_checks import propagation_warnings
+        from ..propagation.resolution_checks import propagation_warnings
 
         record = model.n_steps * model.dt
         for w in propagation_warnings(case.ground, record, model.dt * case.output.every):
@@ -79,7 +79,7 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
 
 def _source_warnings(case, model) -> None:
     """Warn where a defect is shorter than ~20 steps of travel or 4 rail elements."""
-    from ..config import source_keys
+    from ..case.config import source_keys
     from ..excitation import defect_resolution
 
     radius = getattr(case.contact, "wheel_radius", None)
@@ -119,8 +119,8 @@ def _ground_checks(ground) -> None:
 
 
 def _track_checks(case, model, console):
-    """Fastener-bay mesh and end-reflection checks of the track (:mod:`metrovib.track_checks`)."""
-    from ..track_checks import end_reflection_rows, mesh_warnings
+    """Fastener-bay mesh and end-reflection checks of the track (:mod:`metrovib.track.mesh_checks`)."""
+    from ..track.mesh_checks import end_reflection_rows, mesh_warnings
 
     rows, warns = end_reflection_rows(case, model.track, model.vehicle)
     tab = Table(title="wave decay length of each layer against the distance from the run to the ends")

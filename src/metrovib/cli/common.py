@@ -36,7 +36,7 @@ def fail(exc, code: int, what: str = "run failed"):
 
 def load_or_fail(path: Path):
     """The validated case of ``path``, or exit 2 with every problem of the case listed."""
-    from ..config import load_case
+    from ..case.config import load_case
     from ..errors import CaseError
 
     try:
@@ -53,7 +53,7 @@ def interrupted(note: str = "no output file was written"):
 
 def check_output(*paths) -> None:
     """Exit at once (status 2 or 1) if a file cannot be created at one of ``paths``."""
-    from ..safeio import check_output_folder
+    from ..results.safe_output import check_output_folder
 
     for p in paths:
         try:

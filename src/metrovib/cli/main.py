@@ -16,8 +16,8 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
+from ..case.params import ENGINE_NAMES
 from ..errors import CaseError, SimulationError
-from ..params import ENGINE_NAMES
 from .check import check
 from .common import check_output, console, err, fail, interrupted, load_or_fail, write_outputs
 
@@ -28,7 +28,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 def _print_version(value: bool):
     """Print ``metrovib X.Y.Z`` (the installed distribution's version) and exit."""
     if value:
-        from .. import __version__
+        from .._version import __version__
 
         typer.echo(f"metrovib {__version__}")
         raise typer.Exit()
@@ -89,8 +89,9 @@ def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
 
 def _with_receivers(result, case, workers, cache_dir, no_cache):
     """The propagation step of ``run``: invert force, receiver histories and levels."""
-    from ..model import build_model
-    from ..propagation import default_cache_dir, with_receivers
+    from ..ground.cache import default_cache_dir
+    from ..model.builder import build_model
+    from ..propagation.chain import with_receivers
 
     cache = None if no_cache else (cache_dir or default_cache_dir())
     t0 = time.perf_counter()
@@ -115,8 +116,9 @@ def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of
               cache_dir: Optional[Path] = typer.Option(None, "--cache", help="transfer-function cache folder"),
               no_cache: bool = typer.Option(False, "--no-cache", help="no transfer-function cache")):
     """Re-use a finished run with other tunnel, soil or receivers; write the receivers' results."""
-    from ..propagation import default_cache_dir, load_ground, propagate_dataset
-    from ..results import atomic_write, open_result
+    from ..ground.cache import default_cache_dir
+    from ..propagation.chain import load_ground, propagate_dataset
+    from ..results.result import atomic_write, open_result
 
     if output.suffix.lower() != ".nc":
         fail(CaseError(f"--output: {output.name!r} must end in .nc"), 2)
@@ -195,7 +197,7 @@ def _run_seeds(case, case_file, output, seeds_text, csv, quiet, receivers=None):
             with _compile_notice(bar, task):
                 results = simulate_ensemble(case, seeds, progress=lambda d, n: bar.update(task, completed=d))
         if case.ground is not None:
-            from ..propagation import default_cache_dir
+            from ..ground.cache import default_cache_dir
 
             opts = receivers or {}
             cache = None if opts.get("no_cache") else (opts.get("cache_dir") or default_cache_dir())
@@ -276,7 +278,7 @@ def plot(result_file: Path = typer.Argument(..., help="result file (.nc)"),
          output: Path = typer.Option(Path("figures"), "-o", "--output", help="folder for the PNG files")):
     """Write the paper's figures (irregularity, force, rail deflection, acceleration) as PNG."""
     from ..report.plots import plot_result
-    from ..results import open_result
+    from ..results.result import open_result
 
     if not result_file.is_file():
         fail(CaseError(f"{result_file}: result file does not exist"), 2)
@@ -290,10 +292,11 @@ def plot(result_file: Path = typer.Argument(..., help="result file (.nc)"),
         console.print(f"wrote {f}")
 
 
-from . import assess as cli_assess  # noqa: E402
-from .ground import compare_ground  # noqa: E402
-from .presets import presets  # noqa: E402
-from .sweep import sweep as _sweep_cmd, sweep_plot as _sweep_plot_cmd  # noqa: E402
+from . import assess_commands as cli_assess  # noqa: E402
+from .ground_commands import compare_ground  # noqa: E402
+from .preset_commands import presets  # noqa: E402
+from .sweep_commands import sweep as _sweep_cmd  # noqa: E402
+from .sweep_commands import sweep_plot as _sweep_plot_cmd
 
 app.command()(check)
 app.command()(presets)

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .banded import BandedCholesky, half_bandwidth, history_rows
+from .ensemble_kernel import ensemble_loop
 from .failure import EngineFailure, check_growth, growth_bounds, mid_deflection, total_load
-from .kernel import STATUS_NOT_POSITIVE_DEFINITE, ensemble_loop, time_loop, use_second_solve
+from .kernel import STATUS_NOT_POSITIVE_DEFINITE, time_loop, use_second_solve
 from .newmark import NewmarkCoefficients, effective_matrix
 from .records import Band, KernelInput, Series, State, VehicleStep, validate
 

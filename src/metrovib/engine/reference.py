@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..beam import hermite_shape, timoshenko_shape
+from ..fem.elements import hermite_shape, timoshenko_shape
 from .contact_solvers import law_force, solve_exact_reference, solve_fixed_point_reference
 from .driver import CHUNK
 from .failure import EngineFailure, check_growth, growth_bounds

@@ -19,7 +19,7 @@ For a kernel input r[step, wheel] the caller sums, for each wheel j at x_j(t_i):
 with the sign convention of docs/model-notes.md §1 (compression delta = z_w - z_r + r);
 :func:`.compose.irregularity_matrix` does exactly this for an array of wheel positions.
 
-Schemas are pydantic models in the style of :mod:`metrovib.params` (frozen, closed, strict, units
+Schemas are pydantic models in the style of :mod:`metrovib.case.params` (frozen, closed, strict, units
 in every description, ``model`` literal); ``build_source(params, wheel_radius=R, x_start=...,
 x_end=..., base_dir=..., prefix="irregularity")`` turns one into a source. Wheel sources (and an
 abrupt rail step) need the contact's wheel radius R from the caller unless their ``radius`` key is
@@ -35,8 +35,8 @@ from .oracles import (jenkins_p2, new_flat_kink_angle, new_flat_liftoff_speed, n
 from .rail_defects import CorrugationParams, DippedJointParams, RailStepParams, SquatParams
 from .resolution import ResolutionWarning, defect_resolution
 from .roughness_file import RoughnessFileParams, read_roughness_table, table_psd, table_sample
-from .spectra import (ChineseParams, GermanParams, SNCFParams, chinese_psd, german_psd, sncf_psd,
-                      spectrum_psd, spectrum_sample, spectrum_variance)
+from .irregularity_spectra import (ChineseParams, GermanParams, SNCFParams, chinese_psd, german_psd, sncf_psd,
+                                   spectrum_psd, spectrum_sample, spectrum_variance)
 from .wheel_defects import OutOfRoundParams, WheelFlatParams, new_flat_depth, new_flat_drop
 
 __all__ = ["Source", "TrackSource", "WheelSource", "irregularity_matrix", "EXCITATIONS", "SCHEMAS", "BuildContext", "build_source",

@@ -1,8 +1,8 @@
 """Turn validated excitation schemas into sources: ``build_source(params, ...)``.
 
-Every model is registered in :data:`metrovib.registry.IRREGULARITIES` (built in) with the kind's
+Every model is registered in :data:`metrovib.case.registry.IRREGULARITIES` (built in) with the kind's
 signature ``build(params, ctx) -> TrackSource | WheelSource``, ``ctx`` an
-:class:`~metrovib.irregularity.IrregularityContext` (:data:`BuildContext`).
+:class:`~metrovib.excitation.irregularity.IrregularityContext` (:data:`BuildContext`).
 """
 
 from __future__ import annotations
@@ -11,23 +11,22 @@ from pathlib import Path
 
 import numpy as np
 
+from ..case.registry import IRREGULARITIES
 from ..errors import CaseError
-from ..irregularity import FadedProfile, IrregularityContext
-from ..registry import IRREGULARITIES
-from ..roughness import SumProfile
 from .base import TrackSource, WheelSource
-from .rail_defects import (Corrugation, CorrugationParams, DippedJointParams, LocalDip, RailStep,
-                           RailStepParams, SquatParams)
-from .roughness_file import (DetrendedProfile, RoughnessFileParams, read_roughness_table, resolve_band,
-                             table_sample)
-from .spectra import ChineseParams, GermanParams, SNCFParams
+from .irregularity import FadedProfile, IrregularityContext
+from .irregularity_spectra import ChineseParams, GermanParams, SNCFParams
+from .rail_defects import (Corrugation, CorrugationParams, DippedJointParams, LocalDip, RailStep, RailStepParams,
+                           SquatParams)
+from .roughness import SumProfile
+from .roughness_file import DetrendedProfile, RoughnessFileParams, read_roughness_table, resolve_band, table_sample
 from .wheel_defects import OutOfRoundParams, WheelFlatParams, build_out_of_round, build_wheel_flat
 
 __all__ = ["EXCITATIONS", "BuildContext", "build_source", "SCHEMAS"]
 
 
 
-#: the builders' context (the irregularity kind's, see :mod:`metrovib.registry`)
+#: the builders' context (the irregularity kind's, see :mod:`metrovib.case.registry`)
 BuildContext = IrregularityContext
 
 

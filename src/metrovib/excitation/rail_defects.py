@@ -48,7 +48,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..params import Finite, NonNegative, Params, Positive
+from ..case.params import Finite, NonNegative, Params, Positive
 
 __all__ = ["DippedJointParams", "SquatParams", "CorrugationParams", "RailStepParams", "cosine_dip",
            "angle_dip", "two_lobe_dip", "Corrugation", "RailStep", "LocalDip"]

@@ -18,13 +18,13 @@ file's line number.
 Each level is a band mean square (1e-6 10^(L/20))^2 [m^2], spread over the band's cell with a
 constant level per relative bandwidth (S ~ 1/Omega, see :func:`table_psd`), so each band's mean
 square is reproduced exactly. (Log-log interpolation between band centres, as
-:mod:`metrovib.roughness` does for its built-in table, was tried and misses band levels by up to
+:mod:`metrovib.excitation.roughness` does for its built-in table, was tried and misses band levels by up to
 0.25 dB where the slope changes, e.g. at the ends of the ISO 3095 table.) The default band is the
 table's full span, from the shortest band's lower edge lambda_c 10^-0.05 to the longest band's
 upper edge lambda_c 10^0.05; ``wavelength_min`` / ``wavelength_max`` band-pass it (within that
 span: no extrapolation). The profile is a harmonic superposition on a logarithmic wavenumber grid
 laid out band by band
-(``a_k = sqrt(2 S dOmega_k)``, as :func:`metrovib.roughness.roughness_sample`), phases from
+(``a_k = sqrt(2 S dOmega_k)``, as :func:`metrovib.excitation.roughness.roughness_sample`), phases from
 ``default_rng([seed, 3352])``.
 
 ``detrend = "linear"`` removes the least-squares line of the sample over the run [x_start, x_end]
@@ -41,9 +41,9 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from ..case.params import MAX_SEED, NonNegative, Params, Positive
 from ..errors import CaseError
-from ..irregularity import HarmonicProfile
-from ..params import MAX_SEED, NonNegative, Params, Positive
+from .irregularity import HarmonicProfile
 
 __all__ = ["RoughnessFileParams", "RoughnessTable", "read_roughness_table", "table_psd",
            "table_sample", "DetrendedProfile"]
@@ -175,7 +175,7 @@ def table_psd(omega, table: RoughnessTable):
     Each band's mean square is spread over its cell with a constant level per relative bandwidth,
     ``S = ms_b / (Omega ln(hi_b/lo_b))``, so ``integral S dOmega`` over the cell is exactly ms_b.
     Cells are the exact base-10 third-octave bands, edges lambda_c 10^(+-0.05); S = 0 outside the
-    table. For exact third octaves this is :func:`metrovib.roughness.band_level_psd` at the centre
+    table. For exact third octaves this is :func:`metrovib.excitation.roughness.band_level_psd` at the centre
     times 0.2316/ln(10^0.1) = 1.0057 (band_level_psd spreads the band uniformly in Omega instead).
 
     Parameters

@@ -51,8 +51,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from ..case.params import Finite, NonNegative, Params, Positive
 from ..errors import CaseError
-from ..params import Finite, NonNegative, Params, Positive
 from .base import WheelSource
 
 __all__ = ["WheelFlatParams", "OutOfRoundParams", "new_flat_depth", "new_flat_half_angle",

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cache_key", "load", "save", "in_memory", "CACHE_VERSION"]
+__all__ = ["cache_key", "load", "save", "in_memory", "default_cache_dir", "CACHE_VERSION"]
 
 CACHE_VERSION = 1
 
@@ -116,3 +116,12 @@ def save(cache_dir, kind, key, **arrays):
             os.unlink(tmp)
         raise
     return path
+
+
+def default_cache_dir() -> Path:
+    """``$METROVIB_CACHE`` or ``$XDG_CACHE_HOME/metrovib/ground`` (``~/.cache/metrovib/ground``)."""
+    env = os.environ.get("METROVIB_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "metrovib" / "ground"

@@ -21,9 +21,17 @@ from scipy.fft import rfft, rfftfreq
 
 from ..errors import CaseError
 from . import cache
-from .buildings import (BUILDING_METHODS, BUILDINGS, FLOOR_RESONANCE, V_REF_SI, V_REF_VDB,  # noqa: F401
-                        BuildingAdjustment, building_adjustment, velocity_levels)
-from .receivers import group_receivers
+from .buildings import (  # noqa: F401
+    BUILDING_METHODS,
+    BUILDINGS,
+    FLOOR_RESONANCE,
+    V_REF_SI,
+    V_REF_VDB,
+    BuildingAdjustment,
+    building_adjustment,
+    velocity_levels,
+)
+from .receiver_groups import group_receivers
 from .transfer import _check_tol, map_frequencies, resolve, table_task
 
 __all__ = ["third_octave_bands", "band_lines", "line_transfer_mobility", "force_density",

@@ -71,13 +71,13 @@ import numpy as np
 
 from ..errors import CaseError
 from ..halfspace import LayeredSoilParams
-from ..halfspace.params import soil_from_dict
+from ..halfspace.layered_params import soil_from_dict
 from . import cache
 from .coupled import System
 from .fictitious import circle_forces, fictitious_tractions
+from .ground_params import SoilParams, tunnel_params
 from .hs_split import solve_split, split_mask
 from .hs_wavenumber import KernelTable, depth_gap, grid, projections, synthesize_receivers
-from .params import SoilParams, tunnel_params
 from .synthesis import MAX_MODES, mode_remainder
 from .transfer import _check_tol, _freqs, map_frequencies
 

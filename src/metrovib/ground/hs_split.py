@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .receivers import group_receivers
+from .receiver_groups import group_receivers
 from .transfer import _line_task, _point_task
 
 __all__ = ["SPLIT_GAP", "split_mask", "reflection_gap", "fullspace_part", "layer_bounds", "solve_split"]

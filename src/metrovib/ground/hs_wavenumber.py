@@ -22,7 +22,7 @@ from scipy.interpolate import CubicSpline
 
 from ..halfspace import discretise, kernels, rayleigh_speed
 from .fictitious import fullspace_kernels
-from .quadrature import filon_cos_weights
+from .wavenumber_quadrature import filon_cos_weights
 
 __all__ = ["grid", "depth_gap", "KernelTable", "projections", "synthesize_receivers", "STEPS"]
 

@@ -63,7 +63,7 @@ class Medium:
 
 
 def soil_medium(soil) -> Medium:
-    """:class:`Medium` of a :class:`~metrovib.ground.params.SoilParams`."""
+    """:class:`Medium` of a :class:`~metrovib.ground.ground_params.SoilParams`."""
     mu = soil.shear_modulus
     lam = soil.lame_lambda
     eta = soil.loss_factor
@@ -71,5 +71,5 @@ def soil_medium(soil) -> Medium:
 
 
 def lining_medium(tunnel) -> Medium:
-    """:class:`Medium` of the lining material of a :class:`~metrovib.ground.params.TunnelParams`."""
+    """:class:`Medium` of the lining material of a :class:`~metrovib.ground.ground_params.TunnelParams`."""
     return Medium.from_moduli(tunnel.E, tunnel.poisson, tunnel.density, tunnel.loss_factor)

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from .coupled import interface_displacement, soil_field
-from .quadrature import filon_cos_weights, interpolation_error
+from .wavenumber_quadrature import filon_cos_weights, interpolation_error
 
 __all__ = ["modal_integrand", "synthesize", "mode_remainder", "MAX_MODES", "MAX_NODES"]
 

@@ -18,8 +18,9 @@ from scipy.fft import irfft, next_fast_len, rfft, rfftfreq
 
 from ..errors import CaseError
 from . import cache
-from .receivers import group_receivers
-from .transfer import map_frequencies, resolve, table_task as _table_task
+from .receiver_groups import group_receivers
+from .transfer import map_frequencies, resolve
+from .transfer import table_task as _table_task
 
 __all__ = ["ReceiverResponse", "receiver_response", "node_weights"]
 
@@ -129,7 +130,7 @@ def _transfer_table(system, tunnel, soil, groups, x_nodes, tf_freqs, tol, worker
 
 
 def _is_layered(soil) -> bool:
-    from ..halfspace.params import LayeredSoilParams
+    from ..halfspace.layered_params import LayeredSoilParams
 
     return isinstance(soil, LayeredSoilParams) or (isinstance(soil, dict) and soil.get("model") == "half_space")
 

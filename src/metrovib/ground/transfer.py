@@ -1,4 +1,4 @@
-"""Frequency-domain transfer functions: point and line receptances at receivers in the soil.
+"""Frequency-domain transfer functions of the tunnel in a full space: point and line receptances.
 
 Conventions (all of metrovib): SI units, vertical displacement positive **downward**, time factor
 ``exp(+i omega t)``, forward transform ``u~(xi) = int u exp(-i xi x) dx``. The unit force acts
@@ -17,11 +17,11 @@ import numpy as np
 from ..errors import CaseError
 from . import cache
 from .coupled import System
-from .params import soil_params, tunnel_params
-from .receivers import group_receivers
+from .ground_params import soil_params, tunnel_params
+from .receiver_groups import group_receivers
 from .synthesis import MAX_MODES, modal_integrand, mode_remainder, synthesize
 
-__all__ = ["point_receptance", "line_receptance", "resolve", "map_frequencies", "synthesize_groups",
+__all__ = ["fullspace_point_receptance", "fullspace_line_receptance", "resolve", "map_frequencies", "synthesize_groups",
            "clusters"]
 
 log = logging.getLogger(__name__)
@@ -126,9 +126,9 @@ def _info(infos, tol, freqs, extra=None):
     return out
 
 
-def point_receptance(tunnel, soil, receivers, freqs, *, tol=1e-3, return_info=False, workers=1,
-                     cache_dir=None, component="vertical"):
-    """Receiver displacement per unit downward point force on the invert at x = 0.
+def fullspace_point_receptance(tunnel, soil, receivers, freqs, *, tol=1e-3, return_info=False, workers=1,
+                               cache_dir=None, component="vertical"):
+    """Receiver displacement per unit downward point force on the invert at x = 0, tunnel in a full space.
 
     Parameters
     ----------
@@ -178,7 +178,7 @@ def point_receptance(tunnel, soil, receivers, freqs, *, tol=1e-3, return_info=Fa
         H = hit.pop("H")
         info = dict(hit, tol=tol, cached=True)
     if not np.all(info["converged"]):
-        log.warning("point_receptance: not converged to tol=%g at %s Hz", tol, f[~info["converged"]])
+        log.warning("point_receptance (full space): not converged to tol=%g at %s Hz", tol, f[~info["converged"]])
     return (H, info) if return_info else H
 
 
@@ -195,9 +195,9 @@ def _line_task(args):
         n_max += max(3, n_max // 2)
 
 
-def line_receptance(tunnel, soil, receivers, freqs, *, tol=1e-3, return_info=False, workers=1,
-                    cache_dir=None, component="vertical"):
-    """Receiver displacement per unit downward force per metre along the whole (infinite) tunnel.
+def fullspace_line_receptance(tunnel, soil, receivers, freqs, *, tol=1e-3, return_info=False, workers=1,
+                              cache_dir=None, component="vertical"):
+    """Receiver displacement per unit downward force per metre along the whole (infinite) tunnel, full space.
 
     The load ``f(x) = 1 N/m`` has ``F~(xi) = 2 pi delta(xi)``, so the response is the xi = 0
     (plane-strain) term ``u = sum_n u_n(0; r) [cos | sin](n theta)``, independent of x.
@@ -205,7 +205,7 @@ def line_receptance(tunnel, soil, receivers, freqs, *, tol=1e-3, return_info=Fal
     Parameters
     ----------
     tunnel, soil, freqs, tol, return_info, workers, cache_dir, component
-        As in :func:`point_receptance`.
+        As in :func:`fullspace_point_receptance`.
     receivers : array_like, shape (R, 3) or (R, 2)
         (x, y, z) [m] (x ignored) or (y, z).
 

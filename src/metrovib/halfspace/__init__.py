@@ -34,9 +34,10 @@ rayleigh_speed(poisson, cs)
 from __future__ import annotations
 
 from .dispersion import rayleigh_dispersion, rayleigh_speed, stiffness_determinant
-from .green import PointLoadResult, point_load_response, transfer_2p5d, transfer_xy
+from .green import PointLoadResult, point_load_response
+from .green_2p5d import transfer_2p5d, transfer_xy
 from .kernels import cartesian_transfer, kernels, static_asymptote
-from .params import LayeredSoilParams, LayerParams, soil_from_dict
+from .layered_params import LayeredSoilParams, LayerParams, soil_from_dict
 from .stiffness import Profile, discretise, global_stiffness
 
 __all__ = [

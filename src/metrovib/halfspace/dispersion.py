@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from .params import LayeredSoilParams
+from .layered_params import LayeredSoilParams
 from .stiffness import discretise, global_stiffness
 
 __all__ = ["rayleigh_speed", "rayleigh_dispersion", "stiffness_determinant"]

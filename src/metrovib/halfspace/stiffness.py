@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import LayeredSoilParams
+from .layered_params import LayeredSoilParams
 
 __all__ = [
     "Profile", "discretise", "vertical_wavenumbers", "layer_stiffness_psv", "layer_stiffness_sh",

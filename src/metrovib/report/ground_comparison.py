@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import CaseError
 from .figures import png
-from .receivers import has_receivers
+from .receiver_section import has_receivers
 from .style import styled
 
 __all__ = ["ground_comparison_html", "fig_ground_levels", "fig_ground_spectra", "soil_summary"]
@@ -54,7 +54,7 @@ def soil_summary(ds) -> str:
     """
     soil = tomllib.loads(ds.attrs.get("ground", "")).get("soil", {}) if ds.attrs.get("ground") else {}
     def speed(x):
-        from ..ground.params import soil_params
+        from ..ground.ground_params import soil_params
 
         v = x.get("shear_wave_speed")
         if not isinstance(v, (int, float)) and x.get("model") == "full_space":
@@ -167,7 +167,7 @@ def ground_comparison_html(results, source: str = "") -> str:
     str
         A self-contained HTML document.
     """
-    from .. import __version__
+    from .._version import __version__
     from .html import _CSS, _figure
 
     _check(results)

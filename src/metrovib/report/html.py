@@ -23,7 +23,7 @@ import numpy as np
 from ..assess.assessment import Assessment, assess
 from .figures import (fig_bands, fig_contact_force, fig_forces, fig_irregularity, fig_probes, fig_receptance,
                       fig_spectra, fig_velocity_bands, png)
-from .receivers import has_receivers, receivers_section
+from .receiver_section import has_receivers, receivers_section
 from .style import styled
 
 __all__ = ["write_report", "report_html"]
@@ -256,7 +256,7 @@ def _figure_blocks(plt, a: Assessment, ds) -> dict:
 def report_html(ds, source: str = "", base_dir=".", reference=None, reference_source: str = "") -> str:
     """The HTML text of the report of a result dataset (see :func:`write_report`); with a
     ``reference`` dataset, also the insertion loss of the force into the ground re the reference."""
-    from .. import __version__
+    from .._version import __version__
 
     a = assess(ds, base_dir)
     sec = _figures(a, ds)
@@ -363,7 +363,7 @@ pole of P/r = 1/(α_W + 1/k_H + α_R) with the Hertz stiffness linearised at the
 
 def write_report(result_file, output, base_dir=None) -> Path:
     """Write the self-contained HTML report of a result file (``.nc``) to ``output``."""
-    from ..results import atomic_write, open_result
+    from ..results.result import atomic_write, open_result
 
     result_file = Path(result_file)
     ds = open_result(result_file)

@@ -30,7 +30,7 @@ _MAX_LINES = 12
 
 def sweep_record(sweep) -> dict:
     """What ``DIR/sweep.json`` holds for ``sweep``: :meth:`Sweep.to_dict` and the metrovib version."""
-    from .. import __version__
+    from .._version import __version__
 
     return json.loads(json.dumps(_json_safe({**sweep.to_dict(), "metrovib_version": __version__})))
 

@@ -22,11 +22,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
+from ..case.config import case_key
 from ..errors import CaseError
 from .backends import MAX_ATTEMPTS, DaskBackend, ProcessBackend, SerialBackend, default_workers, make_backend
-from .spec import DEFAULT_ENSEMBLE_SIZE, Sweep, SweepCase, load_sweep, sweep_from_dict
-from ..config import case_key
 from .resume import check_resume, sweep_record
+from .spec import DEFAULT_ENSEMBLE_SIZE, Sweep, SweepCase, load_sweep, sweep_from_dict
 from .store import STORE_FORMAT, Store, write_json
 from .tables import rebuild_summary
 from .work import Task, Unit, failure_fields, group_key, plan_units, run_task, run_unit

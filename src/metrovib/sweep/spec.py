@@ -14,9 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..config import Case, load_case, read_toml
+from ..case.config import Case, case_key, load_case, read_toml
 from ..errors import CaseError, key_text
-from ..config import case_key
 from .axes import _axis_values, _table
 from .store import STORE_FORMAT
 
@@ -190,7 +189,7 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir=".", source: str = "") -> 
 
 def _plugins(raw) -> tuple:
     """Import the sweep file's ``[plugins] modules``; every case of the sweep carries them."""
-    from ..plugins import load_modules
+    from ..case.plugins import load_modules
 
     if raw is None:
         return ()

@@ -8,7 +8,7 @@ A store is a folder written only by the coordinating process::
     DIR/histories/<key>.nc      the full result (only with ``keep_histories``)
     DIR/summary.csv|.parquet|.nc, DIR/statistics.csv|.parquet   rebuilt from the case files
 
-``<key>`` (:func:`metrovib.config.case_key`) is a hash of the resolved case, its name excluded, so a case is found
+``<key>`` (:func:`metrovib.case.config.case_key`) is a hash of the resolved case, its name excluded, so a case is found
 again whatever sweep, executor or order produced it. Every write is atomic (temporary file,
 fsync, rename): a case file is complete or absent.
 """
@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Mapping
 
 from ..errors import CaseError, OutputError
-from ..safeio import atomic_write
+from ..results.safe_output import atomic_write
 
 __all__ = ["Store", "write_json", "STORE_FORMAT"]
 

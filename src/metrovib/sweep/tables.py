@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 
 from ..assess.metrics import metric_units
-from ..results import atomic_write
+from ..results.result import atomic_write
 
 if TYPE_CHECKING:  # pragma: no cover
     from .spec import Sweep
@@ -182,7 +182,7 @@ def summary_dataset(sweep: "Sweep", df):
             pct = np.stack([blocks[f"p{q:g}"] for q in sweep.percentiles], axis=-1)
             data[f"{name}_percentile"] = (rest + ["percentile"], pct, {
                 "units": units, "long_name": f"percentiles over {sweep.over}: {long}"})
-    from .. import __version__
+    from .._version import __version__
 
     attrs = {"metrovib_version": __version__, "sweep": sweep.name, "base_case": sweep.base.to_toml(),
              "statistics_over": sweep.over or "", "source": sweep.source}

@@ -30,7 +30,7 @@ from typing import Any, Callable, Iterable, Mapping
 
 import tomli_w
 
-from ..config import Case, case_from_dict, case_key
+from ..case.config import Case, case_from_dict, case_key
 from .store import STORE_FORMAT
 
 __all__ = ["Task", "Unit", "group_key", "plan_units", "run_task", "run_unit", "failure_fields",
@@ -175,11 +175,11 @@ def _run_ensemble(unit: Unit) -> list:
 def _with_receivers(case: Case, results: list) -> list:
     """The results with their receivers when the case has ``[tunnel]`` and ``[soil]``, as ``metrovib
     run`` computes them (:func:`metrovib.ensemble.ensemble_receivers`; transfer functions from the
-    disk cache :func:`metrovib.propagation.default_cache_dir`, shared by an ensemble's seeds)."""
+    disk cache :func:`metrovib.ground.cache.default_cache_dir`, shared by an ensemble's seeds)."""
     if case.ground is None:
         return results
     from ..ensemble import ensemble_receivers
-    from ..propagation import default_cache_dir
+    from ..ground.cache import default_cache_dir
 
     return ensemble_receivers(case, results, cache_dir=default_cache_dir())
 

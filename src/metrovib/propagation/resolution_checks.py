@@ -1,0 +1,78 @@
+"""Propagation checks for ``metrovib check``: the cut at fmax and the transfer-function step.
+
+Pure functions of the validated case; the command line prints them.
+
+- **The cut at fmax.** :func:`metrovib.ground.receiver_response` sets every spectral line above
+  ``propagation.fmax`` to zero. The receiver record starts and ends abruptly (the velocity jumps
+  at t = 0, when the train starts moving from static equilibrium, and the force stops at the end of
+  the record), so the cut rings at fmax (Gibbs), and the rectangular-window band levels of the
+  record (:func:`metrovib.assess.third_octave_levels`) pick the ringing up in the bands next to
+  fmax through their spectral leakage, which falls off only as 1 / ((fmax - f_upper) T). A band
+  with little content of its own (above a floating slab's isolation frequency) then reads the
+  ringing: 1 s of the Delhi receivers with a floating slab (examples/delhi_receivers_fst.toml,
+  40 Hz band, upper edge 44.7 Hz) read +12.8, +5.4 and +0.6 dB at fmax = 45, 50 and 56 Hz
+  against fmax = 63 Hz (freq_step 0.5 Hz); the slab track, whose 40 Hz band carries its peak,
+  moved by 0.5 dB. The check asks for ``fmax >= f_upper + GIBBS_LINES / T`` for the top band.
+- **The transfer-function step.** The transfer functions are evaluated every ``freq_step`` and
+  interpolated linearly; their phase turns by ``2 pi freq_step R / c_s`` per step for a receiver
+  at distance R from the tunnel axis, and ``freq_step <= c_s / (20 R)`` keeps the error near 1 %
+  (:func:`metrovib.ground.receiver_response`); a step no coarser than the FFT line spacing
+  1 / (2 T) evaluates them at the lines themselves. A coarser step adds an interpolation error that
+  can exceed a weak band's content (the floating slab's 40 Hz band above: +3.8 dB at 2 Hz against
+  0.5 Hz, fmax = 56 Hz).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["GIBBS_LINES", "propagation_warnings"]
+
+#: FFT lines of the record (of spacing 1 / T) between the top band's upper edge and fmax [-]
+GIBBS_LINES = 10.0
+
+
+def propagation_warnings(ground, record_s, dt) -> list[str]:
+    """Warnings about ``[propagation]`` fmax and freq_step for a record (empty when fine).
+
+    Parameters
+    ----------
+    ground : GroundSpec
+        The validated ground sections of the case (soil wave speeds [m/s], receivers [m],
+        ``propagation.fmax`` and ``propagation.freq_step`` [Hz]).
+    record_s : float
+        Duration of the receiver record [s] (the run's duration).
+    dt : float
+        Time step of the record [s] (``run.dt`` x ``output.every``).
+    """
+    from .receiver_metrics import level_bands
+
+    p = ground.propagation
+    out = []
+    n_time = int(round(record_s / dt)) + 1
+    try:
+        nominal, exact = level_bands(n_time, dt, p.fmax)
+    except Exception:                     # a record too short for any band: the run reports that itself
+        nominal, exact = np.zeros(0), np.zeros(0)
+    if exact.size:
+        upper = float(exact[-1]) * 10 ** 0.05
+        need = upper + GIBBS_LINES / record_s
+        if p.fmax < need:
+            out.append(f"propagation.fmax = {p.fmax:g} Hz is within {(p.fmax - upper) * record_s:.1f} lines "
+                       f"(of 1/T = {1 / record_s:.3g} Hz for the {record_s:.3g} s record) of the upper edge "
+                       f"{upper:.4g} Hz of the {nominal[-1]:g} Hz band: the cut at fmax rings at fmax and the "
+                       f"ringing leaks into the top bands (a weak band can read it, +13 dB seen); use "
+                       f"propagation.fmax >= {need:.4g} Hz (or a longer record)")
+    layers = getattr(ground.soil, "layers", None) or [ground.soil]
+    cs = min(float(lay.cs) for lay in layers)
+    pts = ground.points
+    if pts.size:
+        r = float(np.max(np.hypot(pts[:, 1], pts[:, 2])))
+        limit = cs / (20 * r) if r > 0 else np.inf
+        line = 1.0 / (2 * n_time * dt)     # about the FFT line spacing (record padded to twice its length)
+        if p.freq_step > max(limit, line * 1.05):
+            out.append(f"propagation.freq_step = {p.freq_step:g} Hz exceeds c_s / (20 R) = {limit:.3g} Hz "
+                       f"(c_s = {cs:g} m/s, receiver {r:.3g} m from the tunnel axis): the linear "
+                       f"interpolation of the transfer functions errs by more than ~1 %, which can exceed a "
+                       f"weak band's content; use propagation.freq_step <= {limit:.3g} Hz")
+    return out
