@@ -12,10 +12,11 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from typer.core import TyperCommand, TyperGroup
 
 from ..errors import OutputError
 
-__all__ = ["console", "err", "fail", "interrupted", "check_output", "write_outputs"]
+__all__ = ["console", "err", "fail", "interrupted", "check_output", "write_outputs", "Command", "Group"]
 
 console = Console()
 err = Console(stderr=True)
@@ -80,3 +81,25 @@ def write_outputs(writes) -> list:
             interrupted("no output file was written" + (" (removed the ones already written)" if done else ""))
         fail(exc, exc.exit_code, "cannot write the output")
     return done
+
+
+def _no_flag_metavar(params):
+    """On/off flags take no value: show none in the help (typer shows ``<bool>``)."""
+    for p in params:
+        if getattr(p, "is_flag", False) and p.metavar is None:
+            p.metavar = ""
+    return params
+
+
+class Command(TyperCommand):
+    """A command whose help shows no value for on/off flags."""
+
+    def get_params(self, ctx):
+        return _no_flag_metavar(super().get_params(ctx))
+
+
+class Group(TyperGroup):
+    """The command group (``metrovib``) whose help shows no value for on/off flags."""
+
+    def get_params(self, ctx):
+        return _no_flag_metavar(super().get_params(ctx))

@@ -19,9 +19,9 @@ from rich.table import Table
 from ..case.params import ENGINE_NAMES
 from ..errors import CaseError, SimulationError
 from .check import check
-from .common import check_output, console, err, fail, interrupted, load_or_fail, write_outputs
+from .common import Command, Group, check_output, console, err, fail, interrupted, load_or_fail, write_outputs
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+app = typer.Typer(add_completion=False, no_args_is_help=True, cls=Group,
                   help="metrovib: metro train-induced vibration, vehicle-track interaction in time.")
 
 
@@ -40,7 +40,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=_print_versi
     pass
 
 
-@app.command()
+@app.command(cls=Command)
 def run(case_file: Path = typer.Argument(..., help="case file (TOML)"),
         output: Path = typer.Option(..., "-o", "--output", help="result file (.nc), a .csv is written beside"),
         csv: bool = typer.Option(True, help="also write the series as CSV beside the NetCDF file"),
@@ -104,7 +104,7 @@ def _with_receivers(result, case, workers, cache_dir, no_cache):
     return out
 
 
-@app.command()
+@app.command(cls=Command)
 def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of a finished run"),
               ground_file: Path = typer.Argument(..., help="GROUND.toml: \\[tunnel], \\[soil], \\[\\[receivers]], "
                                                             "optional \\[propagation]"),
@@ -273,7 +273,7 @@ def _summary(result, wall, written):
         console.print("no output steps")
 
 
-@app.command()
+@app.command(cls=Command)
 def plot(result_file: Path = typer.Argument(..., help="result file (.nc)"),
          output: Path = typer.Option(Path("figures"), "-o", "--output", help="folder for the PNG files")):
     """Write the paper's figures (irregularity, force, rail deflection, acceleration) as PNG."""
@@ -298,13 +298,13 @@ from .preset_commands import presets  # noqa: E402
 from .sweep_commands import sweep as _sweep_cmd  # noqa: E402
 from .sweep_commands import sweep_plot as _sweep_plot_cmd
 
-app.command()(check)
-app.command()(presets)
-app.command()(cli_assess.report)
-app.command()(cli_assess.spectra)
-app.command("sweep")(_sweep_cmd)
-app.command("sweep-plot")(_sweep_plot_cmd)
-app.command("compare-ground")(compare_ground)
+app.command(cls=Command)(check)
+app.command(cls=Command)(presets)
+app.command(cls=Command)(cli_assess.report)
+app.command(cls=Command)(cli_assess.spectra)
+app.command("sweep", cls=Command)(_sweep_cmd)
+app.command("sweep-plot", cls=Command)(_sweep_plot_cmd)
+app.command("compare-ground", cls=Command)(compare_ground)
 
 
 def main():  # pragma: no cover

@@ -19,7 +19,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from ..errors import CaseError, OutputError
-from .common import console, err, fail
+from .common import Command, Group, console, err, fail
 
 __all__ = ["sweep", "sweep_plot", "app"]
 
@@ -153,9 +153,9 @@ def sweep_plot(sweep_dir: Path = typer.Argument(..., help="sweep folder written 
         console.print(f"wrote {f}")
 
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="metrovib parameter studies")
-app.command("sweep")(sweep)
-app.command("sweep-plot")(sweep_plot)
+app = typer.Typer(add_completion=False, no_args_is_help=True, cls=Group, help="metrovib parameter studies")
+app.command("sweep", cls=Command)(sweep)
+app.command("sweep-plot", cls=Command)(sweep_plot)
 
 if __name__ == "__main__":  # pragma: no cover
     app()
