@@ -99,8 +99,13 @@ def fig_contact_force(plt, a: Assessment, ds):
     t = ds["time"].values
     p = ds["contact_force"].values
     fig, ax = plt.subplots(figsize=(10, 3.2), constrained_layout=True)
-    for w in range(p.shape[1]):
-        ax.plot(*_envelope(t, 1e-3 * p[:, w]), lw=0.6, color=_COLORS[w % 6], label=f"wheel {w}")
+    for w, label in _named_wheels(p):
+        ax.plot(*_envelope(t, 1e-3 * p[:, w]), lw=0.6, color=_COLORS[len(ax.lines) % 6], label=label)
+    if p.shape[1] > MAX_WHEEL_LINES:              # the others as the band between the lowest and highest
+        lo_t, lo = _envelope(t, 1e-3 * p.min(axis=1))
+        hi_t, hi = _envelope(t, 1e-3 * p.max(axis=1))
+        ax.fill_between(lo_t, lo, np.interp(lo_t, hi_t, hi), color="0.75", lw=0, zorder=0,
+                        label=f"all {p.shape[1]} wheels: lowest to highest")
     p0 = a.counters.get("static_contact_force")
     if p0 is not None:
         ax.axhline(1e-3 * float(p0), color="k", lw=0.9, ls="--", label=f"static load {1e-3 * float(p0):.1f} kN")
@@ -113,6 +118,23 @@ def fig_contact_force(plt, a: Assessment, ds):
     ax.set(xlabel="time t [s]", ylabel="wheel–rail force P [kN]", title="Wheel–rail contact force")
     ax.legend(loc="lower right", ncol=3)
     return fig
+
+
+#: up to this many wheels each get a line of their own in the contact-force figure
+MAX_WHEEL_LINES = 4
+
+
+def _named_wheels(p) -> list[tuple[int, str]]:
+    """The wheels drawn as lines: all of a small vehicle; of a train, the leading and the last
+    wheel and the wheel with the highest peak force (the rest is an envelope band)."""
+    n = p.shape[1]
+    if n <= MAX_WHEEL_LINES:
+        return [(w, f"wheel {w}") for w in range(n)]
+    peak = int(np.argmax(p.max(axis=0)))
+    out = [(0, "wheel 0 (leading)"), (n - 1, f"wheel {n - 1} (last)")]
+    if peak not in (0, n - 1):
+        out.append((peak, f"wheel {peak} (highest peak)"))
+    return out
 
 
 def _passage_time(a: Assessment, ds, x):
