@@ -6,6 +6,17 @@ Storage used by the compiled kernels (n = size, kd = half bandwidth):
   M and C rows from a table of the distinct rows (:func:`history_rows`),
 - the factor of :class:`BandedCholesky` (LAPACK ``dpbtrf`` through scipy, then scaled to a unit
   triangle and a diagonal so each substitution has one multiply-add per row on its critical path).
+
+The compiled solves and mat-vecs use ``fastmath`` (the compiler may reorder their sums) and are
+``forceinline``: LLVM inlines them into the compiled loops that call them, so their arithmetic is
+part of each loop's own machine code, the same in the process that compiled it and in every
+process that loads it from the cache. Called through a symbol instead, a loop ran either its own
+re-optimised copy of a kernel or another definition of it loaded earlier in the process (there
+when the process had compiled the kernels or called them directly), and the two could round
+differently: a process that had compiled the kernels and a sweep worker loading them from the
+cache differed in the last bits. A compiled function that calls these (``metrovib.engine.kernel._column`` and its
+callers) is ``forceinline`` too; functions left behind a symbol have no ``fastmath`` arithmetic,
+so every copy of them gives the same bits (``tests/test_engine_determinism.py``).
 """
 
 from __future__ import annotations
@@ -111,7 +122,7 @@ class BandedCholesky:
         return xp[self.kd:self.kd + self.n].copy()
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, forceinline=True)
 def band_solve(rows, cols, d2, xp):
     """In place ``x <- A^{-1} x`` for ``A = W^T D W`` stored as in :class:`BandedCholesky`.
 
@@ -134,7 +145,7 @@ def band_solve(rows, cols, d2, xp):
             xp[i + k] -= col[k] * xi
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, forceinline=True)
 def band_solve_multi(rows, cols, d2, xp):
     """In place solve for many right-hand sides, ``xp[n + 2 kd, r]`` padded like :func:`band_solve`."""
     n, w = rows.shape
@@ -155,7 +166,7 @@ def band_solve_multi(rows, cols, d2, xp):
                 xp[i + k, m] -= c * xp[kd + i, m]
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, forceinline=True)
 def band_matvec2(table, index, pp, qp, out, off):
     """``out[off + i] = (M p + C q)[i]`` with rows from :func:`history_rows`; ``pp``, ``qp`` are
     padded with kd zeros on both sides."""
@@ -169,7 +180,7 @@ def band_matvec2(table, index, pp, qp, out, off):
         out[off + i] = s
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, forceinline=True)
 def newmark_solve_multi(table, index, rows, cols, d2, co, u, v, a, xp):
     """Fused Newmark predictor, history mat-vec and banded solve for many right-hand sides.
 

@@ -17,6 +17,11 @@ one realisation; :func:`ensemble_loop` runs many irregularity realisations of th
 helpers below. Both take the records of :mod:`metrovib.engine.records` and the compiled-side
 records defined here, never a case or a schema; the wheels may run on any contiguous layer with
 uniform or non-uniform elements, and every wheel carries its own contact law and irregularity.
+
+The helpers that run the banded ``fastmath`` kernels (``_column``, ``_update_columns``,
+``_wheel_geometry``) are ``forceinline`` like the kernels, so that all ``fastmath`` arithmetic
+is inlined into the loops' own machine code and results do not depend on which process compiled
+the loops (see :mod:`metrovib.engine.banded`); the other helpers are plain IEEE arithmetic.
 """
 
 from __future__ import annotations
@@ -68,7 +73,7 @@ def _shape(x, layer, w):
     return e
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _column(band, dof, col, work):
     """``col = K_hat^{-1} e_dof`` (zero for a constrained DOF); ``work`` is a padded scratch."""
     n = col.size
@@ -83,7 +88,7 @@ def _column(band, dof, col, work):
     return 1
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _update_columns(band, layer_dofs, e, old_e, cols, work):
     """Columns of the 4 DOFs of element ``e``, reusing the shared node when moving forward."""
     solves = 0
@@ -128,7 +133,7 @@ def _vehicle_update(hv, p, co, uvs, uv, vv, av):
         uv[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _wheel_geometry(wheels, x_shift, layer, band, cols, col_elem, w, dofs, work):
     """Hermite weights ``w`` and layer DOFs ``dofs`` of every wheel; refresh columns; returns solves."""
     solves = 0
