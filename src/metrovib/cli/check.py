@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from ..dt_study import WINDOW as DT_WINDOW
@@ -65,11 +66,12 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     _track_checks(case, model, console)
     if case.ground is not None:
         _ground_checks(case.ground)
-        from ..propagation.resolution_checks import propagation_warnings
+        from ..propagation.resolution_checks import free_surface_warnings, propagation_warnings
 
         record = model.n_steps * model.dt
-        for w in propagation_warnings(case.ground, record, model.dt * case.output.every):
-            console.print(f"[bold yellow]warning:[/] {w}", highlight=False)
+        for w in propagation_warnings(case.ground, record, model.dt * case.output.every) + \
+                free_surface_warnings(case.ground):
+            console.print(f"[bold yellow]warning:[/] {escape(w)}", highlight=False)
     if dt_study:
         for name, value in (("--tol", tol), ("--window", window)):
             if not value > 0:
@@ -129,6 +131,5 @@ def _track_checks(case, model, console):
     for layer, ld, fr, d in rows:
         tab.add_row(layer, f"{ld:.1f}", f"{fr:.1f}", f"{d:.1f}")
     console.print(tab)
-    from rich.markup import escape
     for w in mesh_warnings(case, model.track) + warns:
         console.print(f"[bold yellow]warning:[/] {escape(w)}", highlight=False)

@@ -20,13 +20,17 @@ Pure functions of the validated case; the command line prints them.
   1 / (2 T) evaluates them at the lines themselves. A coarser step adds an interpolation error that
   can exceed a weak band's content (the floating slab's 40 Hz band above: +3.8 dB at 2 Hz against
   0.5 Hz, fmax = 56 Hz).
+- **The free surface.** A full-space soil has no ground surface: a receiver meant to stand at the
+  surface misses the surface's amplification (the package's own full-space/half-space comparison
+  of the Delhi receivers: +5.4 to +6.8 dB at the surface, ``docs/ground.md``), so the check
+  names every receiver of a full-space case and points to ``[soil] model = "half_space"``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["GIBBS_LINES", "propagation_warnings"]
+__all__ = ["GIBBS_LINES", "propagation_warnings", "free_surface_warnings"]
 
 #: FFT lines of the record (of spacing 1 / T) between the top band's upper edge and fmax [-]
 GIBBS_LINES = 10.0
@@ -76,3 +80,18 @@ def propagation_warnings(ground, record_s, dt) -> list[str]:
                        f"interpolation of the transfer functions errs by more than ~1 %, which can exceed a "
                        f"weak band's content; use propagation.freq_step <= {limit:.3g} Hz")
     return out
+
+
+def free_surface_warnings(ground) -> list[str]:
+    """A warning per receiver of a full-space soil, which has no free surface (empty otherwise).
+
+    Parameters
+    ----------
+    ground : GroundSpec
+        The validated ground sections of the case (the soil model; receiver names and positions [m]).
+    """
+    if getattr(ground.soil, "model", "full_space") != "full_space":
+        return []
+    return [f"receivers[{i}] ({r.name!r}, z = {r.z:g} m above the axis) is in a full space, which has no free "
+            f"surface: a receiver at the ground surface reads about 6 dB low; use [soil] model = \"half_space\" "
+            f"(with axis_depth, the surface at z = axis_depth)" for i, r in enumerate(ground.receivers)]
