@@ -40,11 +40,18 @@ def run(tmp_path_factory):
     return tmp
 
 
-def test_compare_ground_writes_the_levels_side_by_side(run):
+@pytest.fixture(scope="module")
+def compared(run):
+    """`metrovib compare-ground` of the run with the three ground files: its output, the HTML and
+    the propagated results saved (models/)."""
     args = ["compare-ground", run / "run.nc", run / "full.toml", run / "half.toml", run / "layered.toml",
             "-o", run / "cmp.html", "--labels", "full space,half-space,layered", "--save", run / "models",
             "--no-cache"]
-    out = CliRunner().invoke(app, [str(a) for a in args])
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def test_compare_ground_writes_the_levels_side_by_side(run, compared):
+    out = compared
     assert out.exit_code == 0, out.output
     text = (run / "cmp.html").read_text()
     assert text.count("<figure>") == 2 and "back-scattering" in text
@@ -62,7 +69,8 @@ def test_compare_ground_writes_the_levels_side_by_side(run):
     assert float(models["half-space"]["receiver_fta_vdb"][0]) > float(models["full space"]["receiver_fta_vdb"][0]) + 2
 
 
-def test_compare_ground_refuses_mismatched_inputs(run):
+def test_compare_ground_refuses_mismatched_inputs(run, compared):
+    assert compared.exit_code == 0, compared.output
     a = open_result(run / "models" / "full space.nc")
     other = a.isel(receiver=[0])
     with pytest.raises(CaseError, match=r"b: receivers \['above'\] differ from those of a \['above', 'aside'\]"):
