@@ -330,13 +330,10 @@ def test_track_preset_in_a_case_and_unknown_preset():
         case_from_dict(data)
 
 
-def test_mitigation_example_quick():
+def test_mitigation_example_quick(mitigation_quick):
     """examples/mitigation_fst.py in its smoke-test mode: above ~3 f0 both floating slabs isolate
     (IL > 10 dB in the 40-80 Hz bands), around f0 they amplify."""
-    import runpy
-    from pathlib import Path
-    mod = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "mitigation_fst.py"))
-    centres, levels, il = mod["main"](quick=True, figure=False)
+    centres, levels, il = mitigation_quick          # main(quick=True), run once (tests/conftest.py)
     band = (centres >= 40) & (centres <= 80)
     for name in ("FST steel springs", "FST elastomer mat"):
         assert np.all(il[name][band] > 10.0)

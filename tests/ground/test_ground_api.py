@@ -156,9 +156,9 @@ def test_building_adjustment_and_levels():
         building_adjustment("igloo", b)
 
 
-def test_a_dask_client_gives_the_serial_transfer_functions():
+def test_a_dask_client_gives_the_serial_transfer_functions(dask_scheduler):
     """``workers`` may be a distributed.Client (``metrovib propagate --dask``): same numbers."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from metrovib.ground import point_receptance
     from metrovib.ground.presets import CLASSIC_SOIL, CLASSIC_THIN
@@ -166,7 +166,6 @@ def test_a_dask_client_gives_the_serial_transfer_functions():
     rec = [(0.0, 0.0, 12.0), (5.0, 10.0, 0.0)]
     freqs = [10.0, 25.0, 40.0]
     serial = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, freqs)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    with Client(dask_scheduler) as client:                     # the session's cluster (tests/conftest.py)
         distributed = point_receptance(CLASSIC_THIN, CLASSIC_SOIL, rec, freqs, workers=client)
     np.testing.assert_array_equal(serial, distributed)
