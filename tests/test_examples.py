@@ -92,38 +92,68 @@ def _load_script(path):
     return mod
 
 
-def test_delhi_band_script_runs_and_finds_p2_of_the_paper_track(capsys):
-    mod = _load_script(EXAMPLES / "delhi_band.py")
-    results = mod.main(quick=True)
-    out = capsys.readouterr().out
+def test_delhi_band_script_runs_and_finds_p2_of_the_paper_track(delhi_band_quick):
+    _, results, out = delhi_band_quick              # main(quick=True), run once (tests/conftest.py)
     assert results and "P2 = " in out
     p2 = float(out.split("P2 = ")[1].split()[0])
     assert p2 == pytest.approx(55.6, abs=0.2)          # the coupled P2 pole of the paper's 60 MN/m pads
 
 
-@pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
-def test_receiver_example_runs_to_the_building(name):
-    # the first 1 s of the run (the leading bogie approaching the receivers 8-20 m ahead), up to 40 Hz
+def _first_second(case, **changes):
+    """The first 1 s of the run (the leading bogie approaching the receivers 8-20 m ahead).
+
+    ``changes`` may shorten the track to ``track_length`` (its end 20 m beyond the x_window of the
+    receivers at 160.5 m: the invert force and the tunnel-soil correction are local, the levels of
+    ``delhi_receivers.toml`` at y10 agree to 0.01 dB with the 321 m track), keep only some
+    ``receivers`` (each receiver's history is its own sum over the nodes), and set other keys."""
+    r = case.run
+    out = {"run.x_end": r.x_start + 1.0 * r.speed}
+    length = changes.pop("track_length", None)
+    if length is not None:
+        out["track.length"] = length
+    names = changes.pop("receivers", None)
+    if names is not None:
+        out["receivers"] = [d for d in case.to_dict()["receivers"] if d["name"] in names]
+    out.update(changes)
+    return case.updated(out)
+
+
+def _receiver_example(name, **changes):
     from metrovib.propagation import with_receivers
 
-    case = metrovib.load_case(EXAMPLES / name)
-    r = case.run
-    short = case.updated({"run.x_end": r.x_start + 1.0 * r.speed, "propagation.fmax": 40.0,
-                          "propagation.freq_step": 1.0, "propagation.x_window": 20.0})
+    short = _first_second(metrovib.load_case(EXAMPLES / name), **{
+        "propagation.fmax": 40.0, "propagation.freq_step": 1.0, "propagation.x_window": 20.0, **changes})
     res = with_receivers(metrovib.simulate(short), short.ground)
     receiver, expected = RECEIVER_CASES[name]
     i = res.coords["receiver"].index(receiver)
     assert np.all(np.isfinite(res["receiver_velocity"]))
     print(f"{name}: floor FTA level at {receiver} = {res['floor_fta_vdb'][i]:.2f} VdB")
     assert res["floor_fta_vdb"][i] == pytest.approx(expected, abs=0.5)
+    return res
 
 
-def test_mitigation_script_finds_the_floating_slabs_isolate_above_their_cut_on():
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
+def test_receiver_example_runs_to_the_building(name):
+    # the first 1 s of the run, up to 40 Hz, every receiver, the example's 321 m track
+    res = _receiver_example(name)
+    assert res["receiver_velocity"].shape[1] == len(metrovib.load_case(EXAMPLES / name).ground.receivers)
+
+
+@pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
+def test_receiver_example_runs_to_the_building_on_a_shorter_track(name):
+    """As test_receiver_example_runs_to_the_building (slow) for the pinned receiver alone, on a
+    201 m track: the same FTA floor level (37.78 VdB at y10, within 0.01 dB)."""
+    receiver, _ = RECEIVER_CASES[name]
+    res = _receiver_example(name, track_length=201.0, receivers=[receiver])
+    assert res.coords["receiver"] == [receiver]
+
+
+def test_mitigation_script_finds_the_floating_slabs_isolate_above_their_cut_on(mitigation_quick):
     """Quick mode: quarter car on 60 m. Above ~sqrt(2) f0 (f0 7.3 / 15.1 Hz) both floating slabs put
     less force into the invert than the stiff-pad slab track (positive insertion loss), and the
     elastomer mat amplifies near its own f0 (16 Hz band)."""
-    mod = _load_script(EXAMPLES / "mitigation_fst.py")
-    centres, _, il = mod.main(quick=True, figure=False)
+    centres, _, il = mitigation_quick               # main(quick=True), run once (tests/conftest.py)
     centres = np.asarray(centres)
     high = (centres >= 40.0) & (centres <= 160.0)
     assert np.all(np.asarray(il["FST steel springs"])[high] > 5.0)
@@ -131,33 +161,69 @@ def test_mitigation_script_finds_the_floating_slabs_isolate_above_their_cut_on()
     assert np.asarray(il["FST elastomer mat"])[list(centres).index(16.0)] < -10.0
 
 
-def test_ground_models_script_shows_the_free_surface_amplification():
-    """Quick mode (0.6 s, one receiver above the axis at the surface height, up to 45 Hz): the
-    half-space puts the receiver on a free surface, which roughly doubles near-vertical arrivals
-    (+6 dB; +5 to +6.5 dB measured) against the full space of the same soil."""
-    mod = _load_script(EXAMPLES / "delhi_ground_models.py")
-    levels = mod.main(quick=True)
+def _free_surface_gain(levels):
     for band in (31.5, 40.0):
         gain = levels["half-space"][band][0] - levels["full space"][band][0]
         assert 2.0 < gain < 10.0, (band, gain)
         assert np.isfinite(levels["layered"][band][0])
 
 
+@pytest.mark.slow
+def test_ground_models_script_shows_the_free_surface_amplification():
+    """Quick mode (0.6 s, one receiver above the axis at the surface height, up to 45 Hz): the
+    half-space puts the receiver on a free surface, which roughly doubles near-vertical arrivals
+    (+6 dB; +5 to +6.5 dB measured) against the full space of the same soil."""
+    mod = _load_script(EXAMPLES / "delhi_ground_models.py")
+    _free_surface_gain(mod.main(quick=True))
+
+
+def test_ground_models_script_shows_the_free_surface_amplification_with_coarser_tables(monkeypatch):
+    """The script's quick mode as above, its case (``delhi_receivers.toml``) loaded with a 201 m track
+    (the run to 180 m), the substructure correction every 5 Hz and the transfer functions to a
+    tolerance of 1e-2: the same free-surface gain (+6.0 / +5.0 dB in the 31.5 / 40 Hz bands
+    against +5.8 / +4.9 dB with the example's settings)."""
+    mod = _load_script(EXAMPLES / "delhi_ground_models.py")
+    load_case = metrovib.load_case
+
+    def coarser(path, *args, **kwargs):
+        return load_case(path, *args, **kwargs).updated({
+            "track.length": 201.0, "run.x_end": 180.0, "propagation.coupling_freq_step": 5.0,
+            "propagation.tol": 1e-2})
+
+    monkeypatch.setattr(metrovib, "load_case", coarser)
+    _free_surface_gain(mod.main(quick=True))
+
+
+def _floor_level_reduction_of_the_fst(**changes):
+    """Floor level at y10 in the 40 Hz band, slab track minus steel-spring FST, first 1 s [dB]."""
+    from metrovib.propagation import with_receivers
+
+    level = {}
+    for name in ("delhi_receivers.toml", "delhi_receivers_fst.toml"):
+        short = _first_second(metrovib.load_case(EXAMPLES / name), **{
+            "propagation.fmax": 56.0, "propagation.freq_step": 2.0, "propagation.x_window": 20.0, **changes})
+        res = with_receivers(metrovib.simulate(short), short.ground)
+        bands = list(np.round(res.coords["band"], 1))
+        level[name] = res["floor_vdb"][bands.index(40.0), res.coords["receiver"].index("y10")]
+    print(f"floor level at y10, 40 Hz band: slab {level['delhi_receivers.toml']:.1f} VdB, "
+          f"FST {level['delhi_receivers_fst.toml']:.1f} VdB")
+    return level["delhi_receivers.toml"] - level["delhi_receivers_fst.toml"]
+
+
+@pytest.mark.slow
 def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings():
     """The Delhi receivers with the slab track and with a steel-spring FST (f0 7.3 Hz), first 1 s of
     the passage: in the 40 Hz band (5.5 f0, deep in the isolation range) the floor level 10 m aside is
     lower by more than 6 dB (12.3 dB with these settings; 16.2 dB with freq_step 0.5 Hz, which
     `metrovib check` asks for at this 1 s record: the FST's weak 40 Hz band is sensitive to the
     interpolation of coarse lines and to the ringing at fmax, docs/case-format.md)."""
-    from metrovib.propagation import with_receivers
+    assert _floor_level_reduction_of_the_fst() > 6.0
 
-    level = {}
-    for name in ("delhi_receivers.toml", "delhi_receivers_fst.toml"):
-        case = metrovib.load_case(EXAMPLES / name)
-        r = case.run
-        short = case.updated({"run.x_end": r.x_start + 1.0 * r.speed, "propagation.fmax": 56.0,
-                              "propagation.freq_step": 2.0, "propagation.x_window": 20.0})
-        res = with_receivers(metrovib.simulate(short), short.ground)
-        bands = list(np.round(res.coords["band"], 1))
-        level[name] = res["floor_vdb"][bands.index(40.0), res.coords["receiver"].index("y10")]
-    assert level["delhi_receivers.toml"] - level["delhi_receivers_fst.toml"] > 6.0
+
+def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings_on_a_shorter_track():
+    """As above (slow) for the receiver y10 alone, on 201 m tracks, with the substructure correction
+    every 4 Hz instead of 1 Hz (its cost is frequencies x wavenumbers of the track's node grid, and
+    the FST's 0.3 m grid has twice the slab track's): the FST lowers the 40 Hz band floor level by
+    more than 6 dB (15.3 dB here; 16.2 dB with the 321 m tracks and the same correction step)."""
+    assert _floor_level_reduction_of_the_fst(track_length=201.0, receivers=["y10"],
+                                             **{"propagation.coupling_freq_step": 4.0}) > 6.0

@@ -3,8 +3,10 @@
 The scripts are run as sphinx-gallery runs them: each as ``__main__`` from the gallery folder,
 in one Python process (a subprocess here, with the ``Agg`` backend), the figures closed between
 scripts. Each must finish, leave at least one pyplot figure open and set the module-level numbers
-that :data:`CHECKS` asserts (the physics the script is about). Running them takes about half a minute;
-they are part of the default run and carry the ``gallery`` marker to run alone:
+that :data:`CHECKS` asserts (the physics the script is about). Running them all takes about half a
+minute: the scripts of :data:`QUICK` (a few seconds) are part of the default run, the others are
+``slow`` too (the documentation build runs every script as well). They carry the ``gallery`` marker
+to run alone:
 
     python -m pytest -q -m gallery tests/test_gallery.py
 
@@ -49,6 +51,9 @@ CHECKS = {
     # the user track reproduces the Winkler beam's static deflection under the wheel
     "plot_user_track.py": lambda g: g["deflection_ratio"] == pytest.approx(1.0, abs=5e-3),
 }
+
+#: scripts run by the default selection (about 2 s together); the others (5-10 s each) are slow
+QUICK = {"plot_mitigation.py", "plot_user_track.py"}
 
 _DRIVER = r"""
 import json, os, runpy, sys, time, traceback
@@ -109,11 +114,10 @@ def test_gallery_script_has_a_title_a_paragraph_and_cells(path):
     assert text.count("\n# %%\n") >= 2, f"{path.name}: fewer than two '# %%' cells"
 
 
-@pytest.fixture(scope="module")
-def gallery_run(tmp_path_factory):
+def _run_gallery(tmp_path_factory, scripts):
     out = tmp_path_factory.mktemp("gallery") / "report.json"
     env = dict(os.environ, MPLBACKEND="Agg", TMPDIR=str(out.parent))        # the report goes there too
-    proc = subprocess.run([sys.executable, "-c", _DRIVER, str(out), *map(str, SCRIPTS)], env=env,
+    proc = subprocess.run([sys.executable, "-c", _DRIVER, str(out), *map(str, scripts)], env=env,
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-4000:]
     report = json.loads(out.read_text())
@@ -122,10 +126,21 @@ def gallery_run(tmp_path_factory):
     return report
 
 
+@pytest.fixture(scope="module")
+def gallery_run_quick(tmp_path_factory):
+    return _run_gallery(tmp_path_factory, [p for p in SCRIPTS if p.name in QUICK])
+
+
+@pytest.fixture(scope="module")
+def gallery_run_slow(tmp_path_factory):
+    return _run_gallery(tmp_path_factory, [p for p in SCRIPTS if p.name not in QUICK])
+
+
 @pytest.mark.gallery
-@pytest.mark.parametrize("path", SCRIPTS, ids=lambda p: p.stem)
-def test_gallery_script_runs_draws_and_gives_its_number(gallery_run, path):
-    r = gallery_run[path.name]
+@pytest.mark.parametrize("path", [p if p.name in QUICK else pytest.param(p, marks=pytest.mark.slow)
+                                  for p in SCRIPTS], ids=lambda p: p.stem)
+def test_gallery_script_runs_draws_and_gives_its_number(request, path):
+    r = request.getfixturevalue("gallery_run_quick" if path.name in QUICK else "gallery_run_slow")[path.name]
     assert r["error"] is None, r["error"]
     assert r["figures"] >= 1
     try:

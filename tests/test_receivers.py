@@ -42,10 +42,18 @@ def _case(**ground):
 
 
 @pytest.fixture(scope="module")
-def run_with_receivers():
+def run_with_receivers(transfer_cache):
     case = _case()
     res = metrovib.simulate(case)
-    return case, res, with_receivers(res, case.ground)
+    return case, res, with_receivers(res, case.ground, cache_dir=transfer_cache)
+
+
+@pytest.fixture(scope="module")
+def receivers_report(run_with_receivers):
+    """The HTML report of the run with its receivers."""
+    from metrovib.report.html import report_html
+
+    return report_html(run_with_receivers[2].to_xarray())
 
 
 def _ground(soil=SOIL, receivers=(), **prop):
@@ -182,54 +190,83 @@ def test_receivers_of_a_run_have_levels_and_buildings(run_with_receivers):
     assert "receiver_velocity_above" in df and not any(c.startswith("invert_force") for c in df)
 
 
-def test_propagate_on_the_saved_result_equals_the_receivers_of_the_run(run_with_receivers, tmp_path):
+def test_propagate_on_the_saved_result_equals_the_receivers_of_the_run(run_with_receivers, tmp_path, transfer_cache):
+    # the tables from the session's cache (their keys hold the track rebuilt from the file: a track
+    # that differed from the run's would compute its own)
     case, res, r = run_with_receivers
     res.save(tmp_path / "run.nc")
-    out = propagate_dataset(open_result(tmp_path / "run.nc"), case.ground)
+    out = propagate_dataset(open_result(tmp_path / "run.nc"), case.ground, cache_dir=transfer_cache)
     for k in ("invert_force_per_metre", "receiver_velocity", "floor_vdb"):
         np.testing.assert_allclose(out[k].values, r[k], rtol=1e-12, atol=1e-300)
 
 
-def test_propagate_command_with_cache_and_workers(run_with_receivers, tmp_path):
-    case, res, r = run_with_receivers
+def _propagate_command_with_cache_and_workers(res, ground, r, tmp_path, dask="local", unreachable=True):
+    """`metrovib propagate` of the saved run: in 2 processes into an empty cache, again from the
+    cache in one, with Dask workers (``--dask``) and no cache; each gives the receivers ``r`` of the
+    API. ``unreachable``: also ``--dask`` with an address nobody listens on (exit 2 after the 30 s
+    connection timeout)."""
     res.save(tmp_path / "run.nc")
     import tomli_w
 
-    g = case.ground.to_dict()
+    g = ground.to_dict()
     (tmp_path / "ground.toml").write_text(tomli_w.dumps(g))
     args = ["propagate", str(tmp_path / "run.nc"), str(tmp_path / "ground.toml"), "-o", str(tmp_path / "rec.nc"),
             "--cache", str(tmp_path / "cache")]
     out = CliRunner().invoke(app, args + ["--workers", "2"])
     assert out.exit_code == 0, out.output
     assert any((tmp_path / "cache").iterdir())
+    np.testing.assert_allclose(open_result(tmp_path / "rec.nc")["receiver_velocity"].values, r["receiver_velocity"],
+                               rtol=1e-12, atol=1e-300)
     again = CliRunner().invoke(app, args)                   # from the cache, serial
     assert again.exit_code == 0
     a = open_result(tmp_path / "rec.nc")
     np.testing.assert_allclose(a["receiver_velocity"].values, r["receiver_velocity"], rtol=1e-12, atol=1e-300)
-    bad = CliRunner().invoke(app, args[:3] + ["-o", str(tmp_path / "x.nc"), "--dask", "tcp://x:1"])
-    assert bad.exit_code == 2 and "--dask" in bad.output
-    dask = CliRunner().invoke(app, args[:3] + ["-o", str(tmp_path / "d.nc"), "--no-cache", "--dask", "local",
-                                               "--workers", "2"])
-    assert dask.exit_code == 0, dask.output
+    if unreachable:
+        bad = CliRunner().invoke(app, args[:3] + ["-o", str(tmp_path / "x.nc"), "--dask", "tcp://x:1"])
+        assert bad.exit_code == 2 and "--dask" in bad.output
+    out = CliRunner().invoke(app, args[:3] + ["-o", str(tmp_path / "d.nc"), "--no-cache", "--dask", dask,
+                                              "--workers", "2"])
+    assert out.exit_code == 0, out.output
     np.testing.assert_array_equal(open_result(tmp_path / "d.nc")["receiver_velocity"].values, a["receiver_velocity"].values)
 
 
-def test_the_report_has_an_at_the_receivers_section(run_with_receivers):
+@pytest.mark.slow
+def test_propagate_command_with_cache_and_workers(run_with_receivers, tmp_path):
+    case, res, r = run_with_receivers
+    _propagate_command_with_cache_and_workers(res, case.ground, r, tmp_path)
+
+
+def test_propagate_command_with_cache_and_workers_on_a_few_frequencies(run_with_receivers, tmp_path, dask_scheduler):
+    """As above (slow) with the tables on a few frequencies (up to 12 Hz, the transfer functions every
+    2 Hz, the correction every 4 Hz): processes, cache and Dask against the API on the same ground;
+    the Dask workers those of the session's cluster (``--dask ADDRESS``; slow: ``--dask local``, and
+    the unreachable scheduler, which takes the 30 s connection timeout)."""
+    import dataclasses
+
+    case, res, _ = run_with_receivers
+    few = dataclasses.replace(case.ground, propagation=case.ground.propagation.model_copy(
+        update=dict(fmax=12.0, freq_step=2.0, coupling_freq_step=4.0)))
+    r = with_receivers(res, few)
+    assert r.coords["band"][-1] <= 12.0 and np.max(np.abs(r["receiver_velocity"])) > 0
+    _propagate_command_with_cache_and_workers(res, few, r, tmp_path, dask=dask_scheduler, unreachable=False)
+
+
+def test_the_report_has_an_at_the_receivers_section(run_with_receivers, receivers_report):
     from metrovib.report.html import report_html
 
     _, res, r = run_with_receivers
-    text = report_html(r.to_xarray())
+    text = receivers_report
     assert "<h2>At the receivers</h2>" in text
     sec = text.split("<h2>At the receivers</h2>")[1]
     assert sec.count("<figure>") == 3 and "±15 %" in sec and "substructure" in sec
     assert "At the receivers" not in report_html(res.to_xarray())
 
 
-def test_run_command_writes_the_receivers(tmp_path):
-    case = _case()
+def test_run_command_writes_the_receivers(tmp_path, transfer_cache):
+    case = _case()               # the tables of run_with_receivers: from the session's cache if it ran
     (tmp_path / "case.toml").write_text(case.to_toml())
     out = CliRunner().invoke(app, ["run", str(tmp_path / "case.toml"), "-o", str(tmp_path / "out.nc"), "-q",
-                                   "--cache", str(tmp_path / "cache")])
+                                   "--cache", str(transfer_cache)])
     assert out.exit_code == 0, out.output
     assert "receiver above: FTA level" in out.output
     ds = open_result(tmp_path / "out.nc")
@@ -240,7 +277,7 @@ def test_run_command_writes_the_receivers(tmp_path):
     assert "receiver_velocity_side" in cols
 
 
-def test_receivers_carry_the_gb10070_level_of_their_acceleration(run_with_receivers):
+def test_receivers_carry_the_gb10070_level_of_their_acceleration(run_with_receivers, receivers_report):
     """receiver_vlz_db is the whole-record VLz (GB 10071 Z weights) of the receiver acceleration,
     the floor value adds the flat building adjustment; the report judges it against GB 10070."""
     from metrovib.assess.metrics import record_vlz
@@ -251,9 +288,7 @@ def test_receivers_carry_the_gb10070_level_of_their_acceleration(run_with_receiv
     for i in range(a.shape[1]):
         assert r["receiver_vlz_db"][i] == pytest.approx(record_vlz(a[:, i] - a[:, i].mean(), 1 / dt), abs=1e-9)
     np.testing.assert_allclose(r["floor_vlz_db"] - r["receiver_vlz_db"], r["building_adjustment"][0])
-    from metrovib.report.html import report_html
-
-    assert "GB 10070 zones met" in report_html(r.to_xarray())
+    assert "GB 10070 zones met" in receivers_report
 
 
 def test_the_report_shows_the_detailed_building_adjustment_and_its_sources(run_with_receivers):

@@ -40,10 +40,11 @@ def test_a_deep_tunnel_in_a_half_space_gives_the_full_space_histories():
     assert np.all(np.abs(a.displacement[: int(0.15 / dt)]) < 0.05 * peak_a)      # causal: quiet before the pulse
 
 
-def _case_dict(soil, receivers):
+def _case_dict(soil, receivers, **propagation):
     from test_receivers import _case
 
-    return _case(soil=soil, receivers=receivers, propagation=dict(fmax=20.0, freq_step=2.0, x_window=6.0))
+    return _case(soil=soil, receivers=receivers,
+                 propagation=dict(dict(fmax=20.0, freq_step=2.0, x_window=6.0), **propagation))
 
 
 def test_a_layered_soil_validates_and_refuses_receivers_above_the_surface():
@@ -57,15 +58,15 @@ def test_a_layered_soil_validates_and_refuses_receivers_above_the_surface():
         _case_dict(soil, [dict(name="sky", x=30.0, y=0.0, z=16.0)])
 
 
-def test_surface_receivers_of_a_run_over_a_layered_soil():
+def _surface_receivers_of_a_run_over_a_layered_soil(**propagation):
     from metrovib.propagation import with_receivers
 
     half = dict(model="half_space", axis_depth=12.0, layers=[LAYER])
     rec = [dict(name="surface", x=30.0, y=0.0, z=12.0)]
-    case = _case_dict(half, rec)
+    case = _case_dict(half, rec, **propagation)
     res = metrovib.simulate(case)
     r_half = with_receivers(res, case.ground)
-    case_full = _case_dict(FULL, rec)
+    case_full = _case_dict(FULL, rec, **propagation)
     r_full = with_receivers(res, case_full.ground)
     u_half, u_full = r_half["receiver_displacement"][:, 0], r_full["receiver_displacement"][:, 0]
     assert np.all(np.isfinite(u_half)) and np.abs(u_half).max() > 0
@@ -77,6 +78,17 @@ def test_surface_receivers_of_a_run_over_a_layered_soil():
     assert "At the receivers" in html and "Rayleigh-wave dispersion of the layered soil" in html
     assert "layered half-space (fictitious forces" in html
     assert "Rayleigh-wave dispersion" not in report_html(r_full.to_xarray())
+
+
+@pytest.mark.slow
+def test_surface_receivers_of_a_run_over_a_layered_soil():
+    _surface_receivers_of_a_run_over_a_layered_soil()
+
+
+def test_surface_receivers_of_a_run_over_a_layered_soil_with_coarser_tables():
+    """As above (slow) with the substructure correction every 4 Hz instead of 1 Hz and the transfer
+    functions to a tolerance of 1e-2: the same free-surface doubling."""
+    _surface_receivers_of_a_run_over_a_layered_soil(coupling_freq_step=4.0, tol=1e-2)
 
 
 def test_check_prints_the_layers_wave_speeds_and_the_rayleigh_dispersion(tmp_path):

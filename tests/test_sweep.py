@@ -177,8 +177,9 @@ def serial_ens(tmp_path_factory):
 
 @pytest.mark.parametrize("backend", ["processes", "dask"])
 def test_with_multi_rhs_ensembles_process_pool_and_dask_give_the_serial_summary_bit_for_bit(
-        serial_ens, tmp_path, backend):
-    b = ms.ProcessBackend(2) if backend == "processes" else ms.DaskBackend("local", 2)
+        serial_ens, tmp_path, backend, request):
+    # dask: the scheduler address of the session's cluster (tests/conftest.py; "local" is tested above)
+    b = ms.ProcessBackend(2) if backend == "processes" else ms.DaskBackend(request.getfixturevalue("dask_scheduler"))
     rep = ms.run_sweep(ms.load_sweep(serial_ens.parent / "sweep.toml"), tmp_path / "out", b, ensemble_size=ENS)
     assert rep.n_ok == ENS + 2 and rep.n_units == 2
     _same_sweep_output(serial_ens, tmp_path / "out")
@@ -231,18 +232,19 @@ def test_a_done_sweep_is_skipped_and_keep_histories_fills_in(serial_small, tmp_p
 
 
 # ---------------------------------------------------------------- kill and resume
-@pytest.mark.parametrize("ensemble", [1, ENS])
-def test_a_sweep_killed_with_sigkill_resumes_to_every_case_exactly_once(tmp_path, ensemble):
-    """With ensembles (3 chunks of ENS seeds) the resumed sweep equals a clean serial one bit for
-    bit too: every chunk is the same whatever was done before the kill."""
-    n = 16 if ensemble == 1 else 3 * ENS
+def _killed_sweep_resumes_to_every_case_exactly_once(tmp_path, ensemble, workers):
+    """A sweep in a subprocess with ``workers`` processes (1: in that process), chunks of
+    ``ensemble`` seeds, killed with SIGKILL once 2 cases are done: nothing summarised yet.
+    Returns the command's arguments (after ``python -m metrovib.cli.sweep``), the sweep file and
+    the output folder."""
+    n = 3 * ENS if ensemble == ENS else 16
     text = SHORT.replace('"run.x_end" = 6.0', '"run.x_end" = 7.0') + \
         f'[axes]\n"run.speed" = [20.0]\n"irregularity.seed" = "1..{n}"\n'
     path = write(tmp_path, text)
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "metrovib.cli.sweep", "sweep", str(path), "-o", str(out), "-w", "2", "-q",
-           "--ensemble", str(ensemble)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    args = ["sweep", str(path), "-o", str(out), "-w", str(workers), "-q", "--ensemble", str(ensemble)]
+    proc = subprocess.Popen([sys.executable, "-m", "metrovib.cli.sweep", *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline and proc.poll() is None:
@@ -259,8 +261,10 @@ def test_a_sweep_killed_with_sigkill_resumes_to_every_case_exactly_once(tmp_path
     n_killed = len(list((out / "cases").glob("*.json")))
     assert 2 <= n_killed < n, "the sweep was not killed part way"
     assert not (out / "summary.csv").exists()
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stderr
+    return args, path, out
+
+
+def _resumed_sweep_equals_a_clean_one(tmp_path, path, out, ensemble):
     sw = ms.load_sweep(path)
     assert case_files(out) == sorted(f"{c.key}.json" for c in sw.cases)    # every case once, no failures
     assert not list(out.rglob("*.part"))
@@ -273,6 +277,27 @@ def test_a_sweep_killed_with_sigkill_resumes_to_every_case_exactly_once(tmp_path
         assert a["metrics"] == b["metrics"]
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("ensemble", [1, ENS])
+def test_a_sweep_killed_with_sigkill_resumes_to_every_case_exactly_once(tmp_path, ensemble):
+    """With ensembles (3 chunks of ENS seeds) the resumed sweep equals a clean serial one bit for
+    bit too: every chunk is the same whatever was done before the kill."""
+    args, path, out = _killed_sweep_resumes_to_every_case_exactly_once(tmp_path, ensemble, workers=2)
+    res = subprocess.run([sys.executable, "-m", "metrovib.cli.sweep", *args], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    _resumed_sweep_equals_a_clean_one(tmp_path, path, out, ensemble)
+
+
+def test_a_sweep_in_one_process_killed_with_sigkill_resumes_to_every_case_exactly_once(tmp_path):
+    """As above (slow: 2 worker processes, 1 and ENS seeds per chunk) with the sweep run in the
+    killed process itself, in chunks of 2 seeds, and resumed by the same command in this process."""
+    args, path, out = _killed_sweep_resumes_to_every_case_exactly_once(tmp_path, 2, workers=1)
+    res = CliRunner().invoke(cli(), args)
+    assert res.exit_code == 0, res.output
+    _resumed_sweep_equals_a_clean_one(tmp_path, path, out, 2)
+
+
 def _die_once(unit):
     """Top-level (picklable) unit function: the worker running case 1 kills itself, once."""
     flag = Path(os.environ["METROVIB_TEST_FLAG"])
@@ -282,7 +307,7 @@ def _die_once(unit):
     return ms.run_unit(unit)
 
 
-@pytest.mark.parametrize("ensemble", [1, 2])
+@pytest.mark.parametrize("ensemble", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_a_killed_worker_process_is_replaced_and_its_case_retried(tmp_path, monkeypatch, ensemble):
     monkeypatch.setenv("METROVIB_TEST_FLAG", str(tmp_path / "died.flag"))
     sw = ms.load_sweep(write(tmp_path, SHORT + '[axes]\n"irregularity.seed" = "1..4"\n'))
@@ -328,9 +353,19 @@ def test_ensemble_sweep_metrics_equal_single_run_sweep_metrics_to_1e_9(serial_en
     assert rec["ensemble_size"] == ENS and rec["counters"]["ensemble_size"] == ENS
 
 
+@pytest.mark.slow
 def test_a_partly_committed_chunk_is_rerun_whole_and_gives_the_same_values(tmp_path):
     """Resume after a kill between the commits of one chunk: the chunk runs again, its committed
     members are not rewritten and the missing ones come out bit for bit as in the clean run."""
+    _partly_committed_chunks_rerun_whole(tmp_path, ms.ProcessBackend(2))
+
+
+def test_a_partly_committed_chunk_is_rerun_whole_in_this_process(tmp_path):
+    """As above (slow: resumed on 2 worker processes) with the resume in this process."""
+    _partly_committed_chunks_rerun_whole(tmp_path, ms.SerialBackend())
+
+
+def _partly_committed_chunks_rerun_whole(tmp_path, backend):
     import shutil
 
     sw = ms.load_sweep(write(tmp_path, SHORT + f'[axes]\n"irregularity.seed" = "1..{2 * ENS}"\n'))
@@ -342,7 +377,7 @@ def test_a_partly_committed_chunk_is_rerun_whole_and_gives_the_same_values(tmp_p
         (resumed / "cases" / f"{key}.json").unlink()
     (resumed / "summary.csv").unlink()
     kept = {p: p.stat().st_mtime_ns for p in (resumed / "cases").iterdir()}
-    rep = ms.run_sweep(sw, resumed, ms.ProcessBackend(2), ensemble_size=ENS)
+    rep = ms.run_sweep(sw, resumed, backend, ensemble_size=ENS)
     assert rep.n_run == 2 and rep.n_units == 2 and rep.n_ensembles == 2
     assert {p: p.stat().st_mtime_ns for p in kept} == kept                 # not rewritten
     for key in gone:
@@ -373,7 +408,17 @@ def _single_or_error(case):
         return exc
 
 
+@pytest.mark.slow
 def test_a_failing_member_is_recorded_and_the_others_complete(tmp_path):
+    _a_failing_member_is_recorded(tmp_path, ms.ProcessBackend(2))
+
+
+def test_a_failing_member_is_recorded_and_the_others_complete_retried_in_this_process(tmp_path):
+    """As above (slow: the retry on 2 worker processes) with the retry in this process."""
+    _a_failing_member_is_recorded(tmp_path, ms.SerialBackend())
+
+
+def _a_failing_member_is_recorded(tmp_path, retry_backend):
     sw = ms.load_sweep(write(tmp_path, STIFF.replace("{n}", str(ENS))))
     singles = [_single_or_error(c.case) for c in sw.cases]
     failing = [isinstance(s, Exception) for s in singles]
@@ -393,7 +438,7 @@ def test_a_failing_member_is_recorded_and_the_others_complete(tmp_path):
             rec = json.loads((out / "cases" / f"{c.key}.json").read_text())
             assert _nan(rec["metrics"]) == pytest.approx(single, rel=0, abs=0, nan_ok=True)
     stamps = {p: p.stat().st_mtime_ns for p in (out / "cases").glob("*[0-9a-f].json")}
-    rep = ms.run_sweep(sw, out, ms.ProcessBackend(2), ensemble_size=ENS)        # retry: only the failed
+    rep = ms.run_sweep(sw, out, retry_backend, ensemble_size=ENS)             # retry: only the failed
     assert rep.n_run == sum(failing) and rep.n_failed == sum(failing)
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
     assert pd.read_csv(out / "summary.csv").equals(df)
@@ -445,33 +490,53 @@ def test_a_failing_case_is_recorded_the_others_complete_and_the_exit_status_says
 
 
 # ---------------------------------------------------------------- statistics over seeds
-def test_statistics_over_200_seeds_of_fra_class_6_agree_with_the_single_runs(tmp_path):
+def _statistics_over_seeds_agree_with_the_single_runs(tmp_path, n, backend, checked):
+    """A sweep over seeds 1..n of FRA class 6; ``checked``: cases compared with their single runs."""
     text = SHORT.replace('"run.x_end" = 6.0', '"run.x_end" = 5.25') + \
         '"track.length" = 30.0\n"irregularity.wavelength_max" = 30.0\n' + \
-        '[axes]\n"irregularity.grade" = [6]\n"irregularity.seed" = "1..200"\n' + \
+        f'[axes]\n"irregularity.grade" = [6]\n"irregularity.seed" = "1..{n}"\n' + \
         '[statistics]\npercentiles = [10, 90]\n'
     sw = ms.load_sweep(write(tmp_path, text))
     out = tmp_path / "out"
-    ms.run_sweep(sw, out, ms.ProcessBackend(2))
+    ms.run_sweep(sw, out, backend)
     stats = pd.read_csv(out / "statistics.csv")
-    assert len(stats) == 1 and stats["contact_force_max_n"][0] == 200
+    assert len(stats) == 1 and stats["contact_force_max_n"][0] == n
+    i10, f10 = divmod(0.1 * (n - 1), 1.0)                # the 10th percentile between sorted values
+    i10 = int(i10)
     for metric in ("contact_force_max", "contact_force_std", "probe0_acceleration_absmax"):
         singles = [json.loads((out / "cases" / f"{c.key}.json").read_text())["metrics"][metric] for c in sw.cases]
         assert stats[f"{metric}_mean"][0] == pytest.approx(statistics.fmean(singles), rel=1e-12)
         assert stats[f"{metric}_std"][0] == pytest.approx(statistics.stdev(singles), rel=1e-9)
         s = sorted(singles)
-        assert stats[f"{metric}_p10"][0] == pytest.approx(s[19] + 0.9 * (s[20] - s[19]), rel=1e-12)
+        assert stats[f"{metric}_p10"][0] == pytest.approx(s[i10] + f10 * (s[i10 + 1] - s[i10]), rel=1e-12)
         assert stats[f"{metric}_min"][0] == s[0] and stats[f"{metric}_max"][0] == s[-1]
         assert stats[f"{metric}_std"][0] > 0
-    for c in (sw.cases[0], sw.cases[137]):   # ensembles of 16 seeds: the single runs to rounding
+    for c in (sw.cases[i] for i in checked):   # ensembles of 16 seeds: the single runs to rounding
         direct = case_metrics(metrovib.simulate(c.case))
         rec = json.loads((out / "cases" / f"{c.key}.json").read_text())
         assert rec["ensemble_size"] == 16
         _close_to_single_run(_nan(rec["metrics"]), direct)
-    # random tracks of one class: the mean force over the run stays at the static load
-    assert stats["contact_force_mean_mean"][0] == pytest.approx(stats["contact_force_static_mean"][0], rel=2e-3)
+    # random tracks of one class: the mean force over the run stays at the static load (over 200
+    # seeds to 0.2 %; over fewer, within 3 standard errors of the mean over the seeds)
+    mean, static = stats["contact_force_mean_mean"][0], stats["contact_force_static_mean"][0]
+    if n >= 200:
+        assert mean == pytest.approx(static, rel=2e-3)
+    else:
+        assert abs(mean - static) < 3 * stats["contact_force_mean_std"][0] / np.sqrt(n)
     with xr.open_dataset(out / "summary.nc") as ds:
         assert float(ds["contact_force_max_std"].sel({"irregularity.grade": 6})) == stats["contact_force_max_std"][0]
+
+
+@pytest.mark.slow
+def test_statistics_over_200_seeds_of_fra_class_6_agree_with_the_single_runs(tmp_path):
+    _statistics_over_seeds_agree_with_the_single_runs(tmp_path, 200, ms.ProcessBackend(2), (0, 137))
+
+
+def test_statistics_over_40_seeds_of_fra_class_6_agree_with_the_single_runs(tmp_path):
+    """As over 200 seeds (slow), with 40 seeds in this process: ensembles of 16, 16 and 8 seeds.
+    The mean force of a seed's 0.25 m run scatters by 10 % of the static load, the mean over 40
+    seeds by 1.4 % (+1.6 % from the static load here, +0.17 % over the 200 seeds)."""
+    _statistics_over_seeds_agree_with_the_single_runs(tmp_path, 40, ms.SerialBackend(), (0, 21))
 
 
 def _close_to_single_run(ens: dict, single: dict):
