@@ -318,7 +318,7 @@ def test_public_functions_document_parameters_with_units(name, func):
 
 def test_the_architecture_page_lists_every_module():
     """docs/architecture.md carries the module tree (one line per module) of the package as it is."""
-    page = (SRC.parents[1] / "docs" / "architecture.md").read_text(encoding="utf-8")
+    page = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "architecture.md").read_text(encoding="utf-8")
     tree = page.split("src/metrovib/\n", 1)[1].split("```", 1)[0]
     listed, stack = set(), []
     for line in tree.splitlines():
