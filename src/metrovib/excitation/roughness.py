@@ -17,12 +17,21 @@ dOmega = Omega_c (10^0.05 - 10^-0.05) = 0.2316 Omega_c):
 interpolated log-log between band centres. The sample is a harmonic superposition on a
 logarithmic wavenumber grid, ``a_k = sqrt(2 S(Omega_k) dOmega_k)``, random phases (docs/model.md §6).
 
-Default spectrum: the ISO 3095:2013 limit for a reference (test) track, 17.1 dB at 0.4 m down to
--11 dB at 3.15 mm [V-code: the phonometry package's REFERENCE_TRACK_ROUGHNESS_LIMIT_DB]. It is a
-*smooth* rail; in-service metro rail is commonly 5-20 dB rougher (``offset_db``) [U]. Between 0.4 m
-and ``wavelength_max`` (default 1.524 m, where FRA takes over) the table is extrapolated with the
-slope of its three longest bands (6 dB per octave, roughness amplitude proportional to
-wavelength) [GUESS: no table was found for 0.4-1.5 m].
+Spectra (``spectrum``), rows of the CNOSSOS-EU rail roughness table
+(:mod:`metrovib.excitation.roughness_tables`, with its source):
+
+- ``"iso3095_limit"`` (default): the ISO 3095:2013 limit for a reference (test) track, 17.1 dB at
+  0.4 m down to -11 dB at 3.15 mm [V-code: the phonometry package's REFERENCE_TRACK_ROUGHNESS_LIMIT_DB;
+  the same values as the CNOSSOS-EU "EN ISO 3095:2013" row over 0.4 m-3.15 mm]. It is a *smooth*
+  rail. Between 0.4 m and ``wavelength_max`` (default 1.524 m, where FRA takes over) this table is
+  extrapolated with the slope of its three longest bands (6 dB per octave) [GUESS].
+- ``"cnossos_average_network"``: the CNOSSOS-EU "average network" row (normally maintained,
+  smooth), 35 bands 2 m-0.8 mm. The table decides within its band centres 0.0008-2 m and nothing is
+  extrapolated: a band outside that range is a case error naming the key (longer waves are the FRA
+  part's, ``fra_grade``, or a second ``[[irregularity]]`` source).
+
+``offset_db`` is added to every band level. Sourced guidance for it, the FTA condition adjustments
+(FTA 2018 Table 6-11): worn or corrugated track +10 dB, worn wheels or wheel flats +10 dB.
 """
 
 from __future__ import annotations
@@ -37,6 +46,7 @@ from pydantic import Field, model_validator
 from ..case.params import MAX_SEED, NonNegative, Params, Positive
 from ..case.registry import IRREGULARITIES
 from .irregularity import FadedProfile, HarmonicProfile, fra_sample
+from .roughness_tables import RAIL_ROUGHNESS_DB, range_problem, rail_table
 
 __all__ = ["ISO3095_LIMIT_DB", "RoughnessParams", "roughness_psd", "roughness_sample",
            "band_level_psd", "SumProfile"]
@@ -53,12 +63,16 @@ class RoughnessParams(Params):
     """FRA long-wave profile plus short-wave rail roughness from 1/3-octave levels."""
 
     model: Literal["roughness"] = "roughness"
-    spectrum: Literal["iso3095_limit"] = Field(
-        "iso3095_limit", description="roughness band levels: the ISO 3095:2013 limit spectrum")
+    spectrum: Literal["iso3095_limit", "cnossos_average_network"] = Field(
+        "iso3095_limit", description="rail roughness band levels, CNOSSOS-EU rows: 'iso3095_limit' (EN ISO 3095:2013, "
+                                     "very smooth) or 'cnossos_average_network' (normally maintained)")
     offset_db: float = Field(0.0, ge=-40.0, le=40.0,
-                             description="added to every band level [dB]; + is rougher")
-    wavelength_min: Positive = Field(0.05, description="shortest roughness wavelength [m]")
-    wavelength_max: Positive = Field(1.524, description="longest roughness wavelength [m]")
+                             description="added to every band level [dB]; + is rougher (FTA 2018 Table 6-11: worn or "
+                                         "corrugated track +10 dB, worn wheels or flats +10 dB)")
+    wavelength_min: Positive = Field(0.05, description="shortest roughness wavelength [m]; "
+                                                       "'cnossos_average_network': >= 0.0008 (the table)")
+    wavelength_max: Positive = Field(1.524, description="longest roughness wavelength [m]; 'cnossos_average_network': "
+                                                        "<= 2 (the table; longer waves: the FRA part)")
     n_harmonics: Annotated[int, Field(ge=16, le=20000)] = Field(600, description="roughness harmonics")
     seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = Field(1, description="random seed (FRA and roughness)")
     fra_grade: Annotated[int, Field(ge=0, le=6)] = Field(
@@ -73,6 +87,11 @@ class RoughnessParams(Params):
         if self.wavelength_min >= self.wavelength_max:
             raise ValueError(f"wavelength_min ({self.wavelength_min} m) must be below wavelength_max "
                              f"({self.wavelength_max} m)")
+        if self.spectrum != "iso3095_limit":
+            problem = range_problem(self.wavelength_min, self.wavelength_max,
+                                    "fra_grade here, or a second [[irregularity]] source with model = 'fra'")
+            if problem:
+                raise ValueError(problem)
         if self.fra_grade and self.fra_wavelength_min >= self.fra_wavelength_max:
             raise ValueError("fra_wavelength_min must be below fra_wavelength_max")
         return self
@@ -86,17 +105,30 @@ def band_level_psd(wavelength, level_db):
 
 
 def _table(spectrum: str):
-    if spectrum != "iso3095_limit":
-        raise ValueError(f"spectrum: {spectrum!r} is not known; allowed: 'iso3095_limit'")
-    lam = np.array(sorted(ISO3095_LIMIT_DB))
-    return lam, np.array([ISO3095_LIMIT_DB[x] for x in lam])
+    if spectrum == "iso3095_limit":
+        lam = np.array(sorted(ISO3095_LIMIT_DB))
+        return lam, np.array([ISO3095_LIMIT_DB[x] for x in lam])
+    if spectrum not in RAIL_ROUGHNESS_DB:
+        raise ValueError(f"spectrum: {spectrum!r} is not known; allowed: "
+                         + ", ".join(repr(k) for k in RAIL_ROUGHNESS_DB))
+    return rail_table(spectrum)
 
 
 def roughness_psd(omega, spectrum: str = "iso3095_limit", offset_db: float = 0.0):
     """One-sided roughness PSD ``S(Omega)`` [m^2/(rad/m)] at wavenumbers ``omega`` [rad/m].
 
-    Log-log interpolation of :func:`band_level_psd` of the table (plus ``offset_db``); beyond the
-    table's ends, log-log extrapolation with the slope of its three end bands.
+    Log-log interpolation of :func:`band_level_psd` of the table (plus ``offset_db``) between its
+    band centres. ``"iso3095_limit"``: beyond the table's ends, log-log extrapolation with the slope
+    of its three end bands; any other spectrum: ``ValueError`` outside the band centres.
+
+    Parameters
+    ----------
+    omega : array_like
+        Wavenumbers Omega = 2 pi / wavelength [rad/m].
+    spectrum : str
+        Row of the rail roughness table (``RoughnessParams.spectrum``).
+    offset_db : float
+        Added to every band level [dB].
     """
     lam, lev = _table(spectrum)
     om_c = 2 * np.pi / lam[::-1]                       # increasing wavenumber
@@ -104,6 +136,11 @@ def roughness_psd(omega, spectrum: str = "iso3095_limit", offset_db: float = 0.0
     log_om = np.log(om_c)
     x = np.log(np.asarray(omega, dtype=float))
     y = np.interp(x, log_om, log_s)
+    if spectrum != "iso3095_limit":
+        if np.any(x < log_om[0] - 1e-9) or np.any(x > log_om[-1] + 1e-9):
+            raise ValueError(f"roughness_psd: wavenumbers outside the {spectrum!r} table "
+                             f"({om_c[0]:.4g}-{om_c[-1]:.4g} rad/m, wavelengths {lam[0]:g}-{lam[-1]:g} m)")
+        return np.exp(y)
     lo_slope = (log_s[2] - log_s[0]) / (log_om[2] - log_om[0])
     hi_slope = (log_s[-1] - log_s[-3]) / (log_om[-1] - log_om[-3])
     y = np.where(x < log_om[0], log_s[0] + lo_slope * (x - log_om[0]), y)
