@@ -190,3 +190,27 @@ def test_the_command_line_refuses_bad_sources_with_exit_2_and_no_file(tmp_path, 
     (tmp_path / "r.toml").write_text(tomli_w.dumps(rough))
     res = CliRunner().invoke(app, ["run", str(tmp_path / "r.toml"), "-o", str(tmp_path / "out.nc")])
     assert res.exit_code == 2 and "irregularity.file" in res.output and not (tmp_path / "out.nc").exists()
+
+
+def test_wheel_roughness_runs_with_a_rail_source_and_the_force_scales_with_the_roughness():
+    """A short run with FRA + wheel roughness (disc brakes, CNOSSOS-EU): finite; the wheel's share of
+    r is its own realisation at its own travel, the total the sum; the dynamic contact force varies,
+    and with the wheel roughness alone it grows by 10^(10/20) = 3.16 for offset_db + 10 dB (the
+    contact stays closed, so the response is nearly linear in r: measured ratio 3.16)."""
+    from metrovib.excitation import WheelRoughnessParams, build_source, wheel_profile
+
+    wheel = {"model": "wheel_roughness", "spectrum": "disc", "seed": 2, "wavelength_min": 0.02}
+    res = metrovib.simulate(case(irregularity=[FRA, wheel], x_end=13.0))
+    p = res["contact_force"][:, 0]
+    assert np.all(np.isfinite(p)) and p.min() > 0
+    x = res["wheel_position"][:, 0]
+    src = build_source(WheelRoughnessParams.model_validate(wheel), wheel_radius=0.43)
+    parts = res["irregularity_by_source"]
+    np.testing.assert_allclose(parts[:, 0, 1], wheel_profile(src, 0)(x - x[0]), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(parts[:, 0, 0] + parts[:, 0, 1], res["irregularity_at_wheel"][:, 0])
+    std = {}
+    for offset in (0.0, 10.0):
+        r = metrovib.simulate(case(irregularity={**wheel, "offset_db": offset}, x_end=13.0))["contact_force"][:, 0]
+        std[offset] = np.std(r[r.size // 4:])                        # after the start-up transient
+    assert std[0.0] > 100.0                                           # N, the wheel roughness alone moves the force
+    assert std[10.0] / std[0.0] == pytest.approx(10 ** 0.5, rel=0.05)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from metrovib.excitation import (EXCITATIONS, SCHEMAS, DippedJointParams, Source, TrackSource, WheelFlatParams,
-                                 WheelSource, build_source, defect_resolution)
+                                 WheelRoughnessSource, WheelSource, build_source, defect_resolution)
 from metrovib.case.registry import IRREGULARITIES
 from metrovib.case.params import Params
 
@@ -12,7 +12,8 @@ MINIMAL = {"german": {}, "chinese": {}, "sncf": {}, "dipped_joint": {"x": 5.0, "
            "squat": {"x": 5.0, "depth": 1e-3, "length": 0.04},
            "corrugation": {"wavelength": 0.05, "amplitude": 2e-5, "x_start": 1.0, "x_end": 2.0},
            "rail_step": {"x": 5.0, "height": 1e-3}, "wheel_flat": {"wheel": 0, "length": 0.05, "first_contact": 0.5},
-           "out_of_round": {"wheel": "all", "order": 5, "amplitude": 1e-5}}
+           "out_of_round": {"wheel": "all", "order": 5, "amplitude": 1e-5},
+           "wheel_roughness": {"spectrum": "disc"}}
 
 
 def test_every_schema_is_closed_frozen_documented_and_registered():
@@ -31,7 +32,8 @@ def test_every_source_follows_the_interface(name):
     p = SCHEMAS[name].model_validate({"model": name, **MINIMAL[name]})
     src = build_source(p, wheel_radius=0.43, x_start=0.0, x_end=50.0)
     assert isinstance(src, Source) and src.kind in ("track", "wheel") and src.name == name
-    expected = WheelSource if name in ("wheel_flat", "out_of_round") else TrackSource
+    expected = {"wheel_flat": WheelSource, "out_of_round": WheelSource,
+                "wheel_roughness": WheelRoughnessSource}.get(name, TrackSource)
     assert isinstance(src, expected) and src.feature_length > 0
     x = np.linspace(0.0, 10.0, 12).reshape(3, 4)
     r = src(x)

@@ -319,7 +319,9 @@ def excitation_sources(ds, case) -> list:
         except Exception:                                    # e.g. a profile file not at hand
             src = None
         row = {"key": key, "model": params.model, "where": "along the track", "extent": None, "peak": None}
-        if getattr(src, "kind", "track") == "wheel":
+        if getattr(src, "kind", "track") == "wheel" and not hasattr(src, "centre"):
+            row["where"] = f"wheels {getattr(params, 'wheels', 'all')}, one realisation each, every {src.period:.3f} m of travel"
+        elif getattr(src, "kind", "track") == "wheel":
             wheels = list(src.wheels(xw.shape[1]))
             s = xw - xw[0]
             u = np.mod(s - src.centre + 0.5 * src.period, src.period) - 0.5 * src.period

@@ -9,7 +9,8 @@ Two kinds of source share one interface (:mod:`.base`):
 * **wheel sources** - ``src.kind == "wheel"``; ``src(s)`` is the equivalent irregularity r [m],
   + upward, as a function of that wheel's own travel s = x_w(t) - x_w(0) [m], periodic with
   ``src.period = 2 pi R``; ``src.wheels(n_wheels)`` gives the wheel indices it applies to.
-  Models: ``wheel_flat``, ``out_of_round``.
+  Models: ``wheel_flat``, ``out_of_round``, ``wheel_roughness`` (a random realisation per wheel:
+  ``wheel_profile(src, j)`` is wheel j's r(s)).
 
 For a kernel input r[step, wheel] the caller sums, for each wheel j at x_j(t_i)::
 
@@ -27,7 +28,7 @@ set. :mod:`.oracles` holds closed-form checks (Jenkins P2, flat lift-off speeds)
 :func:`.resolution.defect_resolution` warns when dt or the element length cannot resolve a source.
 """
 
-from .base import Source, TrackSource, WheelSource
+from .base import Source, TrackSource, WheelSource, wheel_profile
 from .compose import irregularity_matrix
 from .build import EXCITATIONS, SCHEMAS, BuildContext, build_source
 from .oracles import (jenkins_p2, new_flat_kink_angle, new_flat_liftoff_speed, new_flat_p2,
@@ -38,6 +39,7 @@ from .roughness_file import RoughnessFileParams, read_roughness_table, table_psd
 from .irregularity_spectra import (ChineseParams, GermanParams, SNCFParams, chinese_psd, german_psd, sncf_psd,
                                    spectrum_psd, spectrum_sample, spectrum_variance)
 from .wheel_defects import OutOfRoundParams, WheelFlatParams, new_flat_depth, new_flat_drop
+from .wheel_roughness import WheelRoughnessParams, WheelRoughnessSource
 
 __all__ = ["Source", "TrackSource", "WheelSource", "irregularity_matrix", "EXCITATIONS", "SCHEMAS", "BuildContext", "build_source",
            "jenkins_p2", "p2_frequency", "rounded_flat_liftoff_speed", "new_flat_kink_angle",
@@ -46,4 +48,4 @@ __all__ = ["Source", "TrackSource", "WheelSource", "irregularity_matrix", "EXCIT
            "RoughnessFileParams", "read_roughness_table", "table_psd", "table_sample", "GermanParams",
            "ChineseParams", "SNCFParams", "german_psd", "chinese_psd", "sncf_psd", "spectrum_psd",
            "spectrum_sample", "spectrum_variance", "WheelFlatParams", "OutOfRoundParams", "new_flat_depth",
-           "new_flat_drop"]
+           "new_flat_drop", "wheel_profile", "WheelRoughnessParams", "WheelRoughnessSource"]

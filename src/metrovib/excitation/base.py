@@ -7,7 +7,9 @@ A *wheel source* is fixed to one wheel (or to every wheel): ``src(s)`` is the eq
 irregularity r [m] (+ upward, i.e. a larger wheel radius acts like a bump on the rail) as a
 function of that wheel's own travel s [m] since the run start (s = x_w(t) - x_w(0)), periodic
 with the circumference ``period = 2 pi R``. ``src.wheels(n_wheels)`` lists the wheel indices it
-applies to.
+applies to. A wheel source may give each wheel its own profile (a random roughness realised once
+per wheel): it then has ``at_wheel(j)``, the callable r(s) of wheel j; :func:`wheel_profile` gives
+that (or the source itself) and is how every caller evaluates a wheel source for wheel j.
 
 Both are frozen dataclasses with ``kind`` ("track" | "wheel"), ``name`` (the case-file model
 name), ``feature_length`` (the shortest geometric feature [m], used by
@@ -24,7 +26,7 @@ import numpy as np
 
 from ..errors import CaseError
 
-__all__ = ["Source", "TrackSource", "WheelSource"]
+__all__ = ["Source", "TrackSource", "WheelSource", "wheel_profile"]
 
 
 @runtime_checkable
@@ -111,3 +113,20 @@ class WheelSource:
             raise CaseError(f"{self.key}.wheel: wheel {self.wheel} does not exist; the vehicle has "
                             f"{n_wheels} wheels, indices 0..{n_wheels - 1}", key=f"{self.key}.wheel")
         return (self.wheel,)
+
+
+def wheel_profile(source, wheel: int):
+    """The r(s) callable [m] of a wheel source for wheel index ``wheel``.
+
+    ``source.at_wheel(wheel)`` when the source realises each wheel on its own (wheel roughness),
+    else the source itself (the same defect shape on every wheel it applies to).
+
+    Parameters
+    ----------
+    source : a wheel source (``kind == "wheel"``)
+        Equivalent irregularity r(s) [m] of a wheel's travel s [m].
+    wheel : int
+        Wheel index (0-based, the vehicle's wheel order) [-].
+    """
+    at = getattr(source, "at_wheel", None)
+    return at(wheel) if at is not None else source

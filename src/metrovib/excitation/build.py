@@ -21,6 +21,7 @@ from .rail_defects import (Corrugation, CorrugationParams, DippedJointParams, Lo
 from .roughness import SumProfile
 from .roughness_file import DetrendedProfile, RoughnessFileParams, read_roughness_table, resolve_band, table_sample
 from .wheel_defects import OutOfRoundParams, WheelFlatParams, build_out_of_round, build_wheel_flat
+from .wheel_roughness import WheelRoughnessParams, WheelRoughnessSource, wheel_roughness_source
 
 __all__ = ["EXCITATIONS", "BuildContext", "build_source", "SCHEMAS"]
 
@@ -130,13 +131,18 @@ def _out_of_round(p: OutOfRoundParams, ctx) -> WheelSource:
     return build_out_of_round(p, ctx.wheel_radius, ctx.key)
 
 
+def _wheel_roughness(p: WheelRoughnessParams, ctx) -> WheelRoughnessSource:
+    return wheel_roughness_source(p, ctx.wheel_radius, ctx.base_dir, ctx.key)
+
+
 SCHEMAS = {"german": GermanParams, "chinese": ChineseParams, "sncf": SNCFParams,
            "roughness_file": RoughnessFileParams, "dipped_joint": DippedJointParams, "squat": SquatParams,
            "corrugation": CorrugationParams, "rail_step": RailStepParams, "wheel_flat": WheelFlatParams,
-           "out_of_round": OutOfRoundParams}
+           "out_of_round": OutOfRoundParams, "wheel_roughness": WheelRoughnessParams}
 _BUILDERS = {"german": _spectrum, "chinese": _spectrum, "sncf": _spectrum, "roughness_file": _roughness_file,
              "dipped_joint": _dipped_joint, "squat": _squat, "corrugation": _corrugation,
-             "rail_step": _rail_step, "wheel_flat": _wheel_flat, "out_of_round": _out_of_round}
+             "rail_step": _rail_step, "wheel_flat": _wheel_flat, "out_of_round": _out_of_round,
+             "wheel_roughness": _wheel_roughness}
 #: the excitation models (all registered in IRREGULARITIES)
 EXCITATIONS = dict(_BUILDERS)
 for _name, _schema in SCHEMAS.items():

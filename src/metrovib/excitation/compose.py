@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .base import wheel_profile
+
 __all__ = ["irregularity_matrix"]
 
 
@@ -19,7 +21,7 @@ def irregularity_matrix(sources, x_wheels) -> np.ndarray:
     Returns
     -------
     ndarray (n_steps, n_wheels): the sum of every track source at x_wheels and of every wheel
-    source, at its wheels' own travel.
+    source, at its wheels' own travel (each wheel's own profile, :func:`.base.wheel_profile`).
     """
     x = np.asarray(x_wheels, dtype=float)
     if x.ndim != 2:
@@ -31,7 +33,7 @@ def irregularity_matrix(sources, x_wheels) -> np.ndarray:
             r += src(x)
         elif src.kind == "wheel":
             for j in src.wheels(x.shape[1]):
-                r[:, j] += src(s[:, j])
+                r[:, j] += wheel_profile(src, j)(s[:, j])
         else:
             raise ValueError(f"{src.name}: unknown source kind {src.kind!r}; expected 'track' or 'wheel'")
     return r

@@ -17,6 +17,7 @@ from ..engine.newmark import NewmarkCoefficients
 from ..engine.records import (SOLVER_EXACT, SOLVER_FIXED_POINT, ContactSolver, InitialState, KernelInput, OutputMap,
                               TrackMatrices, VehicleModel, WheelInput, csr_rows)
 from ..errors import CaseError
+from ..excitation.base import wheel_profile
 from ..excitation.irregularity import build_irregularity
 from ..track.forms import build_track
 from ..track.track_system import TrackSystem
@@ -267,7 +268,7 @@ def _excitation(case, profile, x0, n_steps):
         if getattr(src, "kind", "track") == "wheel":
             travel = xw - xw[0]
             for j in src.wheels(xw.shape[1]):
-                parts[k, :, j] = src(travel[:, j])
+                parts[k, :, j] = wheel_profile(src, j)(travel[:, j])
         else:
             fast = getattr(src, "sampled", None)
             parts[k] = np.asarray((fast(xw.min(), xw.max()) if fast else src)(xw), dtype=float)
