@@ -63,6 +63,7 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
                       f"band's upper edge {f_edge:.4g} Hz the assessment reports: lower output.every to "
                       f"<= {max(1, int(1 / (2 * model.dt * f_edge)))} or run.dt", highlight=False)
     _source_warnings(case, model)
+    _wavelength_checks(case, model)
     _track_checks(case, model, console)
     if case.ground is not None:
         _ground_checks(case.ground)
@@ -90,6 +91,46 @@ def _source_warnings(case, model) -> None:
             continue
         for w in defect_resolution(src, case.run.speed, case.run.dt, model.track.element_length, radius):
             console.print(f"[bold yellow]warning:[/] {key}: {w}", highlight=False)
+
+
+def _wavelength_checks(case, model) -> None:
+    """The wavelengths lambda = v / f that feed the assessment bands (4-250 Hz) at the run's speed,
+    the sources whose wavelength ranges cover them, and a warning for the bands no spectrum covers."""
+    from ..assess.bands import third_octave_centres
+    from ..assess.metrics import FMAX
+    from ..case.config import source_keys
+    from ..excitation.coverage import band_coverage, source_wavelengths
+    from .dt_study_tables import COMPACT
+
+    v = float(case.run.speed)
+    ranges, broad = {}, []
+    for key, params, src in zip(source_keys(case), case.irregularities, model.sources):
+        try:
+            r = source_wavelengths(params, src, case.base_dir, key)
+        except CaseError:
+            r = None
+        label = params.model + key[len("irregularity"):]          # "roughness", "wheel_roughness[1]"
+        if r is None:
+            broad.append(label)
+        elif r:
+            ranges[label] = r
+    rows = band_coverage(v, *third_octave_centres(4.0, FMAX), ranges)
+    tab = Table(title=f"wavelengths feeding the assessment bands at {v:g} m/s (lambda = v / f)", **COMPACT)
+    for col in ("band [Hz]", "edges [Hz]", "wavelengths [m]", "covered", "by"):
+        tab.add_column(col, justify="left" if col in ("covered", "by") else "right")
+    for r in rows:
+        tab.add_row(f"{r.nominal:g}", f"{r.f_lo:.3g}-{r.f_hi:.3g}", f"{r.shortest:.3g}-{r.longest:.3g}", r.covered,
+                    ", ".join(r.keys) or "-")
+    console.print(tab)
+    if broad:
+        console.print(f"not counted (broadband, no wavelength range): {', '.join(broad)}", highlight=False)
+    bad = [r for r in rows if r.missing]
+    if bad:
+        gaps = "; ".join(f"{r.nominal:g} Hz: " + ", ".join(f"{a:.3g}-{b:.3g} m" for a, b in r.missing) for r in bad)
+        console.print(f"[bold yellow]warning:[/] at {v:g} m/s {len(bad)} assessment band(s) need wavelengths outside "
+                      f"every excitation spectrum's range ({gaps}): no source excites them there; extend a source's "
+                      "wavelength_min / wavelength_max (within its table) or add a source (rail: roughness; wheels: "
+                      "wheel_roughness; FRA for >= 1.524 m)", highlight=False)
 
 
 def _ground_checks(ground) -> None:
