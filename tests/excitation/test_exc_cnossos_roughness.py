@@ -10,7 +10,7 @@ from metrovib.excitation import roughness_tables as T
 from metrovib.excitation.irregularity import build_irregularity
 from metrovib.excitation.roughness import RoughnessParams
 
-RAIL_SPECTRA = ["cnossos_average_network"]
+RAIL_SPECTRA = ["iso3095_limit", "cnossos_average_network"]
 
 
 def test_tables_hold_the_printed_rows():
@@ -61,7 +61,7 @@ def test_rail_samples_have_the_table_levels_in_every_band(spectrum, wmin, wmax, 
     What is left: the log-log interpolation of the PSD between band centres, which misses a band's
     mean square by up to 0.27 dB where the table's slope changes (quadrature of the PSD), and the
     finite record (cross terms of harmonics closer than a bin, leakage across band edges).
-    Measured max: 0.29 dB (2 m-50 mm), 0.38 dB (63-0.8 mm).
+    Measured max: iso3095_limit 0.30 / 0.29 dB, cnossos_average_network 0.29 / 0.38 dB (2 m-50 mm / 63-0.8 mm).
     """
     got, expected = _sample_levels(spectrum, wmin, wmax, dx, length, seeds=(1, 2, 3), offset_db=3.0)
     assert got.size >= 12
@@ -87,10 +87,16 @@ def test_a_band_outside_the_table_is_a_case_error_naming_the_key_and_the_range(s
         assert "FRA" in text and "[[irregularity]]" in text
 
 
-def test_the_psd_is_not_extrapolated_beyond_the_table():
-    from metrovib.excitation.roughness import roughness_psd
+@pytest.mark.parametrize("spectrum", RAIL_SPECTRA)
+def test_the_psd_is_not_extrapolated_beyond_the_table(spectrum):
+    from metrovib.excitation.roughness import ISO3095_LIMIT_DB, band_level_psd, roughness_psd
 
-    inside = roughness_psd(np.array([2 * np.pi / 1.9, 2 * np.pi / 0.001]), "cnossos_average_network")
+    inside = roughness_psd(np.array([2 * np.pi / 1.9, 2 * np.pi / 0.001]), spectrum)
     assert np.all(np.isfinite(inside)) and np.all(inside > 0)
-    with pytest.raises(ValueError, match="outside"):
-        roughness_psd(np.array([2 * np.pi / 2.5]), "cnossos_average_network")
+    for lam in (2.5, 5e-4):
+        with pytest.raises(ValueError, match="outside"):
+            roughness_psd(np.array([2 * np.pi / lam]), spectrum)
+    # the ISO 3095 row is flat at 17.1 dB from 2 m to 0.4 m (no guessed slope beyond 0.4 m)
+    lam = np.array([2.0, 1.524, 1.0, 0.63, 0.4])
+    flat = roughness_psd(2 * np.pi / lam, "iso3095_limit") / band_level_psd(lam, 17.1)
+    assert np.allclose(flat, 1.0, rtol=1e-12) and len(ISO3095_LIMIT_DB) == 35

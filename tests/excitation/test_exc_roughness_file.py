@@ -10,7 +10,7 @@ from metrovib.excitation.roughness_file import table_sample
 from metrovib.excitation.roughness import ISO3095_LIMIT_DB, band_level_psd
 
 # 0.4 m ... 0.01 m: 17 bands of the ISO 3095 limit, + 10 dB (an in-service rail)
-BANDS = sorted((lam, lev + 10.0) for lam, lev in ISO3095_LIMIT_DB.items() if lam >= 0.01)[::-1]
+BANDS = sorted((lam, lev + 10.0) for lam, lev in ISO3095_LIMIT_DB.items() if 0.01 <= lam <= 0.4)[::-1]
 
 
 def write_csv(tmp_path, rows, header="wavelength_m,level_db", name="rough.csv"):

@@ -20,15 +20,17 @@ logarithmic wavenumber grid, ``a_k = sqrt(2 S(Omega_k) dOmega_k)``, random phase
 Spectra (``spectrum``), rows of the CNOSSOS-EU rail roughness table
 (:mod:`metrovib.excitation.roughness_tables`, with its source):
 
-- ``"iso3095_limit"`` (default): the ISO 3095:2013 limit for a reference (test) track, 17.1 dB at
-  0.4 m down to -11 dB at 3.15 mm [V-code: the phonometry package's REFERENCE_TRACK_ROUGHNESS_LIMIT_DB;
-  the same values as the CNOSSOS-EU "EN ISO 3095:2013" row over 0.4 m-3.15 mm]. It is a *smooth*
-  rail. Between 0.4 m and ``wavelength_max`` (default 1.524 m, where FRA takes over) this table is
-  extrapolated with the slope of its three longest bands (6 dB per octave) [GUESS].
+- ``"iso3095_limit"`` (default): the CNOSSOS-EU "EN ISO 3095:2013" row, the ISO 3095 limit for a
+  reference (test) track, a *smooth* rail: 17.1 dB flat from 2 m to 0.4 m, then 15.0, 13.0, ... dB
+  down to -14.0 dB at 0.8 mm. (Until this release the table stopped at 0.4 m and was extrapolated
+  to ``wavelength_max`` with a guessed 6 dB per octave, +6.0 dB at 0.8 m and +11.7 dB at 1.524 m
+  above the CNOSSOS-EU row, which is flat there.)
 - ``"cnossos_average_network"``: the CNOSSOS-EU "average network" row (normally maintained,
-  smooth), 35 bands 2 m-0.8 mm. The table decides within its band centres 0.0008-2 m and nothing is
-  extrapolated: a band outside that range is a case error naming the key (longer waves are the FRA
-  part's, ``fra_grade``, or a second ``[[irregularity]]`` source).
+  smooth), 35 bands 2 m-0.8 mm.
+
+Within the table's band centres, 0.0008-2 m, the table decides and nothing is extrapolated: a band
+outside that range is a case error naming the key (longer waves are the FRA part's, ``fra_grade``,
+or a second ``[[irregularity]]`` source).
 
 ``offset_db`` is added to every band level. Sourced guidance for it, the FTA condition adjustments
 (FTA 2018 Table 6-11): worn or corrugated track +10 dB, worn wheels or wheel flats +10 dB.
@@ -46,16 +48,14 @@ from pydantic import Field, model_validator
 from ..case.params import MAX_SEED, NonNegative, Params, Positive
 from ..case.registry import IRREGULARITIES
 from .irregularity import FadedProfile, HarmonicProfile, fra_sample
-from .roughness_tables import RAIL_ROUGHNESS_DB, range_problem, rail_table
+from .roughness_tables import CNOSSOS_WAVELENGTHS, RAIL_ROUGHNESS_DB, range_problem, rail_table
 
 __all__ = ["ISO3095_LIMIT_DB", "RoughnessParams", "roughness_psd", "roughness_sample",
            "band_level_psd", "SumProfile"]
 
-#: ISO 3095:2013 rail roughness limit: wavelength [m] -> 1/3-octave level [dB re 1 um].
-ISO3095_LIMIT_DB = {0.4: 17.1, 0.315: 15.0, 0.25: 13.0, 0.2: 11.0, 0.16: 9.0, 0.125: 7.0, 0.1: 4.9,
-                    0.08: 2.9, 0.063: 0.9, 0.05: -1.1, 0.04: -3.2, 0.0315: -5.0, 0.025: -5.6,
-                    0.02: -6.2, 0.016: -6.8, 0.0125: -7.4, 0.01: -8.0, 0.008: -8.6, 0.0063: -9.2,
-                    0.005: -9.8, 0.004: -10.4, 0.00315: -11.0}
+#: ISO 3095:2013 rail roughness limit (the CNOSSOS-EU "EN ISO 3095:2013" row): wavelength [m] ->
+#: 1/3-octave level [dB re 1 um], 2 m ... 0.8 mm
+ISO3095_LIMIT_DB = dict(zip(CNOSSOS_WAVELENGTHS, RAIL_ROUGHNESS_DB["iso3095_limit"]))
 _BAND_WIDTH = 10.0 ** 0.05 - 10.0 ** -0.05   # relative width of a base-10 third-octave band
 
 
@@ -69,10 +69,9 @@ class RoughnessParams(Params):
     offset_db: float = Field(0.0, ge=-40.0, le=40.0,
                              description="added to every band level [dB]; + is rougher (FTA 2018 Table 6-11: worn or "
                                          "corrugated track +10 dB, worn wheels or flats +10 dB)")
-    wavelength_min: Positive = Field(0.05, description="shortest roughness wavelength [m]; "
-                                                       "'cnossos_average_network': >= 0.0008 (the table)")
-    wavelength_max: Positive = Field(1.524, description="longest roughness wavelength [m]; 'cnossos_average_network': "
-                                                        "<= 2 (the table; longer waves: the FRA part)")
+    wavelength_min: Positive = Field(0.05, description="shortest roughness wavelength [m], >= 0.0008 (the table)")
+    wavelength_max: Positive = Field(1.524, description="longest roughness wavelength [m], <= 2 (the table; longer "
+                                                        "waves: the FRA part)")
     n_harmonics: Annotated[int, Field(ge=16, le=20000)] = Field(600, description="roughness harmonics")
     seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = Field(1, description="random seed (FRA and roughness)")
     fra_grade: Annotated[int, Field(ge=0, le=6)] = Field(
@@ -87,11 +86,10 @@ class RoughnessParams(Params):
         if self.wavelength_min >= self.wavelength_max:
             raise ValueError(f"wavelength_min ({self.wavelength_min} m) must be below wavelength_max "
                              f"({self.wavelength_max} m)")
-        if self.spectrum != "iso3095_limit":
-            problem = range_problem(self.wavelength_min, self.wavelength_max,
-                                    "fra_grade here, or a second [[irregularity]] source with model = 'fra'")
-            if problem:
-                raise ValueError(problem)
+        problem = range_problem(self.wavelength_min, self.wavelength_max,
+                                "fra_grade here, or a second [[irregularity]] source with model = 'fra'")
+        if problem:
+            raise ValueError(problem)
         if self.fra_grade and self.fra_wavelength_min >= self.fra_wavelength_max:
             raise ValueError("fra_wavelength_min must be below fra_wavelength_max")
         return self
@@ -105,9 +103,6 @@ def band_level_psd(wavelength, level_db):
 
 
 def _table(spectrum: str):
-    if spectrum == "iso3095_limit":
-        lam = np.array(sorted(ISO3095_LIMIT_DB))
-        return lam, np.array([ISO3095_LIMIT_DB[x] for x in lam])
     if spectrum not in RAIL_ROUGHNESS_DB:
         raise ValueError(f"spectrum: {spectrum!r} is not known; allowed: "
                          + ", ".join(repr(k) for k in RAIL_ROUGHNESS_DB))
@@ -118,8 +113,7 @@ def roughness_psd(omega, spectrum: str = "iso3095_limit", offset_db: float = 0.0
     """One-sided roughness PSD ``S(Omega)`` [m^2/(rad/m)] at wavenumbers ``omega`` [rad/m].
 
     Log-log interpolation of :func:`band_level_psd` of the table (plus ``offset_db``) between its
-    band centres. ``"iso3095_limit"``: beyond the table's ends, log-log extrapolation with the slope
-    of its three end bands; any other spectrum: ``ValueError`` outside the band centres.
+    band centres; ``ValueError`` outside them (no extrapolation).
 
     Parameters
     ----------
@@ -136,15 +130,9 @@ def roughness_psd(omega, spectrum: str = "iso3095_limit", offset_db: float = 0.0
     log_om = np.log(om_c)
     x = np.log(np.asarray(omega, dtype=float))
     y = np.interp(x, log_om, log_s)
-    if spectrum != "iso3095_limit":
-        if np.any(x < log_om[0] - 1e-9) or np.any(x > log_om[-1] + 1e-9):
-            raise ValueError(f"roughness_psd: wavenumbers outside the {spectrum!r} table "
-                             f"({om_c[0]:.4g}-{om_c[-1]:.4g} rad/m, wavelengths {lam[0]:g}-{lam[-1]:g} m)")
-        return np.exp(y)
-    lo_slope = (log_s[2] - log_s[0]) / (log_om[2] - log_om[0])
-    hi_slope = (log_s[-1] - log_s[-3]) / (log_om[-1] - log_om[-3])
-    y = np.where(x < log_om[0], log_s[0] + lo_slope * (x - log_om[0]), y)
-    y = np.where(x > log_om[-1], log_s[-1] + hi_slope * (x - log_om[-1]), y)
+    if np.any(x < log_om[0] - 1e-9) or np.any(x > log_om[-1] + 1e-9):
+        raise ValueError(f"roughness_psd: wavenumbers outside the {spectrum!r} table "
+                         f"({om_c[0]:.4g}-{om_c[-1]:.4g} rad/m, wavelengths {lam[0]:g}-{lam[-1]:g} m)")
     return np.exp(y)
 
 
