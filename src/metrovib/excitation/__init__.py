@@ -15,7 +15,9 @@ Two kinds of source share one interface (:mod:`.base`):
 For a kernel input r[step, wheel] the caller sums, for each wheel j at x_j(t_i)::
 
     r[i, j] = sum over track sources T of T(x_j(t_i))
-            + sum over wheel sources W with j in W.wheels(n) of W(x_j(t_i) - x_j(t_0))
+            + sum over wheel sources W with j in W.wheels(n) of W_j(x_j(t_i) - x_j(t_0))
+
+(``W_j = wheel_profile(W, j)``: wheel j's own realisation for a wheel roughness, W itself otherwise)
 
 with the sign convention of docs/model-notes.md §1 (compression delta = z_w - z_r + r);
 :func:`.compose.irregularity_matrix` does exactly this for an array of wheel positions.
