@@ -139,11 +139,13 @@ FS = 2000.0
 
 
 def test_short_record_levels_keep_parseval_and_put_a_tone_in_its_band():
-    """1.5 s is shorter than the 4.3 s the 1 Hz band needs: the record is padded and rescaled."""
+    """1.5 s is shorter than the 4.3 s the 1 Hz band needs: the record (continued evenly, no leakage of
+    its ends) is continued further and rescaled. The kinks of the sines at the joins of the even
+    extension put 0.1 % of the energy outside the 1-250 Hz bands."""
     t = np.arange(int(1.5 * FS)) / FS
     x = 0.3 * np.sin(2 * np.pi * 38.0 * t) + 0.1 * np.sin(2 * np.pi * 6.0 * t)
     res = record_band_levels(x, FS)
-    assert np.sum(res.rms ** 2) == pytest.approx(np.mean(x ** 2), rel=1e-3)
+    assert np.sum(res.rms ** 2) == pytest.approx(np.mean(x ** 2), rel=2e-3)
     k40 = list(res.centres_nominal).index(40.0)
     assert res.level_db[k40] == pytest.approx(20 * np.log10(0.3 / np.sqrt(2) / 1e-6), abs=0.15)
     assert int(np.argmax(res.level_db)) == k40
@@ -153,7 +155,7 @@ def test_probe_levels_agree_with_the_spectra_module_on_long_records():
     rng = np.random.default_rng(7)
     n = int(6 * FS)
     x = np.convolve(rng.standard_normal(n), np.ones(5) / 5, mode="same")
-    ref = assess.third_octave_levels(x, FS)
+    ref = assess.third_octave_levels(x, FS, extension="even")
     res = record_band_levels(x, FS)
     np.testing.assert_allclose(res.level_db, ref.level_db, atol=1e-9)   # no padding needed
 

@@ -11,12 +11,9 @@ HTML: :mod:`metrovib.report.html`):
   :func:`mechanisms`); the irregularity PSD against its target spectrum; the force series;
 - :func:`band_table` is the one-third-octave table (``metrovib spectra``).
 
-Record length. A train passage is a transient; band levels here are mean squares over the whole
-record (the passage, from t = 0 to the last step). The lowest band needs a record of at least
-1 / bandwidth (4.3 s for the 1 Hz band); a shorter record is padded with zeros (quiet track) for
-the analysis and the band mean squares are rescaled to the record duration, so band energies
-still sum to the signal's energy (Parseval). VLz,max and the FTA level are maxima of 1 s running
-RMS values, which padding does not change.
+Record length and bands: :mod:`metrovib.assess.record_levels` (band levels are mean squares over
+the whole record, without the leakage of its ends; the FTA level and a_w are taken over the case's
+``[assessment] vibration_bands``, VLz and VLz,max over GB 10071's 1-80 Hz).
 """
 
 from __future__ import annotations
@@ -30,14 +27,13 @@ import numpy as np
 from . import bands as B
 from . import spectra as S
 from . import weighting as W
-from .metrics import FMAX, FMIN, record_band_levels, vlz_from_bands
+from .record_levels import FMAX, FMIN, case_assessment, record_awk, record_band_levels, record_fta_level, vlz_from_bands
 
 __all__ = ["ProbeLevels", "Mechanisms", "Assessment", "assess", "probe_levels", "mechanisms",
            "record_band_levels", "profile_psd", "target_psd", "band_table", "rebuild_case",
            "excitation_sources"]
 
 log = logging.getLogger(__name__)
-
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,19 +118,28 @@ class Assessment:
 
 
 def rebuild_case(ds, base_dir="."):
-    """The validated case of a result (``ds.attrs["case"]``).
+    """The validated case of a result (``ds.attrs["case"]``, or the resolved case's TOML text).
 
     If the case cannot be rebuilt where it is read (e.g. a profile file that is not at hand), the
     irregularity is replaced by ``none``: the track, vehicle and contact are what the assessment
-    needs from it.
+    needs from it. A case written by an earlier metrovib whose ``propagation.fmax`` cuts the
+    ``[assessment]`` vibration bands is rebuilt without that fmax (the receivers it carries were
+    computed with it; a new propagation takes the default).
     """
     from ..case.config import case_from_dict
     from ..errors import CaseError
 
-    data = tomllib.loads(ds.attrs["case"])
+    data = tomllib.loads(ds if isinstance(ds, str) else ds.attrs["case"])
     try:
         return case_from_dict(data, base_dir)
     except CaseError as exc:
+        if any(m.startswith("propagation.fmax:") for m in exc.messages):
+            log.warning("case rebuilt without its propagation.fmax (%s)", exc)
+            data.get("propagation", {}).pop("fmax", None)
+            try:
+                return case_from_dict(data, base_dir)
+            except CaseError as again:
+                exc = again
         log.warning("case rebuilt without its irregularity (%s)", exc)
         data["irregularity"] = {"model": "none"}
         return case_from_dict(data, base_dir)
@@ -152,6 +157,7 @@ def probe_levels(ds, i: int) -> ProbeLevels:
     a = ds["acceleration"].values[:, i].astype(float)
     v = ds["velocity"].values[:, i].astype(float)
     d = ds["displacement"].values[:, i]
+    edges = case_assessment(ds.attrs.get("case")).edges("vibration")
     bands = record_band_levels(a, fs)
     vel_bands = record_band_levels(v, fs, ref=W.V_REF_FTA)
     long = _padded(a, fs, 6.0)                   # >= 4.3 s for the 1 Hz band, >= the 1 s window
@@ -161,8 +167,8 @@ def probe_levels(ds, i: int) -> ProbeLevels:
         peak_displacement=float(np.max(np.abs(d))), peak_acceleration=float(np.max(np.abs(a))),
         rms_acceleration=float(np.sqrt(np.mean(a ** 2))), bands=bands, velocity_bands=vel_bands,
         vlz=vlz_from_bands(bands), vlz_max=W.vlz_max(long, fs)[0],
-        awk=float(np.sqrt(np.sum(W.weighted_acceleration_wk(long, fs, "fft") ** 2) / a.size)),
-        fta_vdb=W.fta_velocity_level(a=long, fs=fs),
+        awk=record_awk(a, fs, edges),
+        fta_vdb=record_fta_level(long, fs, acceleration=True, edges=edges),
         dominant=S.dominant_frequencies(a, fs, n=3, fmin=2.0, fmax=fmax_dom,
                                         min_separation=max(2.0, 4 * fs / a.size)))
 

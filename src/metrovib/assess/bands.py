@@ -15,13 +15,17 @@ import numpy as np
 from scipy import signal
 
 __all__ = ["A_REF", "ThirdOctaveResult", "third_octave_centres", "third_octave_levels", "running_rms",
-           "band_edges", "bin_power", "bin_edges", "check_signal", "check_positive", "check_choice", "db20"]
+           "band_edges", "bin_power", "bin_edges", "even_extension", "band_limited", "EXTENSIONS",
+           "check_signal", "check_positive", "check_choice", "db20"]
 
 A_REF = 1e-6
 """Reference acceleration of GB 10071 vibration levels [m/s^2]."""
 
 _R10 = (1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0)  # IEC 61260-1 nominal mantissas
 _HALF_BAND = 10.0 ** 0.05  # band edge ratio fm * 10^(+-1/20)
+
+#: how a finite record is continued beyond its ends for its spectrum (see :func:`even_extension`)
+EXTENSIONS = ("periodic", "even")
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,14 +145,17 @@ def band_edges(x, fs, fmin, fmax, name="a"):
     return nominal, exact, lower, upper
 
 
-def third_octave_levels(a, fs, fmin=1.0, fmax=250.0, ref=A_REF, method="fft"):
+def third_octave_levels(a, fs, fmin=1.0, fmax=250.0, ref=A_REF, method="fft", extension="periodic"):
     """One-third-octave band RMS and levels ``L = 20 lg(rms / ref)`` (GB 10071 VAL, §8).
 
     ``method="fft"`` (default, spectral method): the one-sided periodogram of the whole record
     (rectangular window, bin powers ``P_k`` with ``sum P_k = mean(a^2)``) is spread uniformly
     over each bin ``[(k-1/2) df, (k+1/2) df]`` and integrated between the band edges, so a bin
     cut by an edge is shared in proportion and ``sum(rms^2)`` equals the mean square of the
-    signal band-limited to [lower[0], upper[-1]] (Parseval). ``method="filter"``: order-3
+    signal band-limited to [lower[0], upper[-1]] (Parseval). With ``extension="even"`` the
+    periodogram is that of the record followed by its time reverse (:func:`even_extension`): the
+    same mean square and the same uniform weighting of the record, without the leakage of the
+    jump between its ends (use it for a passage, whose ends differ). ``method="filter"``: order-3
     Butterworth band-pass per band (SOS, -3 dB at the edges, IEC 61260-like), RMS over the whole
     output including the start transient (~1/(pi B) s: a 30 s 1 Hz tone reads 0.5 dB low).
 
@@ -163,6 +170,9 @@ def third_octave_levels(a, fs, fmin=1.0, fmax=250.0, ref=A_REF, method="fft"):
     ref : float
         Level reference [u]; default 1e-6 m/s^2.
     method : {"fft", "filter"}
+    extension : {"periodic", "even"}
+        How the ``"fft"`` method continues the record beyond its ends: periodically (the plain
+        periodogram) or evenly (:func:`even_extension`); the filter method ignores it.
 
     Returns
     -------
@@ -171,6 +181,8 @@ def third_octave_levels(a, fs, fmin=1.0, fmax=250.0, ref=A_REF, method="fft"):
     a, fs = check_signal(a, "a"), check_positive(fs, "fs", "Hz")
     ref = check_positive(ref, "ref", "signal unit")
     nominal, exact, lower, upper = band_edges(a, fs, fmin, fmax)
+    if check_choice(extension, "extension", EXTENSIONS) == "even" and method == "fft":
+        a = even_extension(a)
     if check_choice(method, "method", ("fft", "filter")) == "fft":
         cum = np.concatenate(([0.0], np.cumsum(bin_power(a))))
         cum_at = np.interp(np.concatenate((lower, upper)), bin_edges(a.size, fs), cum)
@@ -181,6 +193,63 @@ def third_octave_levels(a, fs, fmin=1.0, fmax=250.0, ref=A_REF, method="fft"):
             for lo, hi in zip(lower, upper)])
     rms = np.sqrt(ms)
     return ThirdOctaveResult(nominal, exact, lower, upper, rms, db20(rms / ref), ref, method)
+
+
+# ---------------------------------------------------------------- finite records without leakage
+def even_extension(x):
+    """The record followed by its time reverse, ``[x_0 .. x_{n-1}, x_{n-1} .. x_0]``, shape (2n, ...).
+
+    A DFT treats a record as one period of a periodic signal; a passage record (the train standing
+    at the start, gone or elsewhere at the end) then jumps between its ends, and the jump leaks a
+    1/f floor into every band (its line powers fall as 1/f^2 only). The even extension is continuous
+    at both joins: what is left is a kink where the record ends with a slope, whose leakage falls as
+    1/f^4. It keeps the mean square and the uniform weighting of the record (a taper window would
+    weight the middle of the passage more than its ends, and its scaling correction holds for
+    stationary signals only); spectrally it is the DCT-II of the record.
+
+    Parameters
+    ----------
+    x : array_like, shape (n, ...)
+        Record(s) [u], time along axis 0.
+    """
+    x = np.asarray(x)
+    return np.concatenate([x, x[::-1]], axis=0)
+
+
+def band_limited(x, fs, f_lo, f_hi, extension="even"):
+    """The record band-limited to ``[f_lo, f_hi]``: FFT lines outside set to zero, same shape.
+
+    The record is first continued evenly (:func:`even_extension`, default; ``"periodic"``: as it
+    is), so the jump between the ends of a passage (the quasi-static part: the train's weight
+    arriving or leaving) leaks no energy into the band; the first n samples of the filtered
+    extension are returned (a zero-phase brick-wall filter). Overall levels compared with criteria
+    are taken of this signal (``[assessment]``, docs/assessment.md).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, m)
+        Record(s) [u], time along axis 0.
+    fs : float
+        Sampling rate [Hz].
+    f_lo, f_hi : float
+        Lowest and highest frequency kept [Hz], 0 <= f_lo < f_hi (lines at or above f_lo and at or
+        below f_hi are kept; above the Nyquist frequency means up to it).
+    extension : {"even", "periodic"}
+        How the record is continued beyond its ends.
+
+    Returns
+    -------
+    ndarray, same shape as ``x`` [u]
+    """
+    x = np.asarray(x, dtype=float)
+    fs = check_positive(fs, "fs", "Hz")
+    if not (np.isfinite(f_lo) and f_lo >= 0 and f_hi > f_lo):
+        raise ValueError(f"f_lo, f_hi: need 0 <= f_lo < f_hi [Hz], got {f_lo!r}, {f_hi!r}")
+    y = even_extension(x) if check_choice(extension, "extension", EXTENSIONS) == "even" else x
+    f = np.fft.rfftfreq(y.shape[0], 1.0 / fs)
+    keep = (f >= f_lo) & (f <= f_hi)
+    spec = np.fft.rfft(y, axis=0) * keep.reshape((-1,) + (1,) * (y.ndim - 1))
+    return np.fft.irfft(spec, y.shape[0], axis=0)[: x.shape[0]]
 
 
 # ---------------------------------------------------------------- running RMS

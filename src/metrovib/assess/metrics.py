@@ -1,27 +1,26 @@
 """Scalar metrics of one run: contact-force statistics, probe peaks and whole-record levels.
 
 :func:`case_metrics` turns a :class:`~metrovib.results.Result` into a flat dict of numbers (the
-sweep summary columns of ``docs/case-format.md`` and more, see :data:`METRIC_DOCS`);
-:func:`record_band_levels` and :func:`record_vlz` are the whole-record band levels and VLz that
-the report and the sweep summaries share.
+sweep summary columns of ``docs/case-format.md`` and more, see :data:`METRIC_DOCS`). The
+whole-record levels the report and the sweep summaries share (:func:`record_band_levels`,
+:func:`record_vlz`, :func:`record_fta_level`) live in :mod:`metrovib.assess.record_levels`; the
+probe FTA levels are band-limited to the case's ``[assessment] vibration_bands``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from typing import Sequence
 
 import numpy as np
 
-from .bands import A_REF, ThirdOctaveResult, third_octave_centres, third_octave_levels
+from .record_levels import (FMAX, FMIN, case_assessment, record_band_levels, record_fta_level,  # noqa: F401
+                            record_vlz, vlz_from_bands)
 from .spectra import sampling_rate
-from .weighting import fta_velocity_level, vlz_max, z_weighting_db
+from .weighting import vlz_max
 
 __all__ = ["case_metrics", "record_band_levels", "record_vlz", "vlz_from_bands", "metric_units",
            "CONTACT_PERCENTILES", "METRIC_DOCS", "FMIN", "FMAX"]
-
-FMIN, FMAX = 1.0, 250.0          # band range of the assessment [Hz]
 
 #: Percentiles [%] of the contact force over all wheels and kept steps, one column each.
 CONTACT_PERCENTILES = (1.0, 5.0, 50.0, 95.0, 99.0)
@@ -47,10 +46,12 @@ METRIC_DOCS = {
                               "and its band mean squares rescaled to its duration"),
     "probe{i}_vlz_max_db": ("dB", "VLz,max re 1e-6 m/s^2 (GB 10071, 1 s linear); NaN if the record "
                                   "is shorter than 4.33 s (the 1 Hz band; see probe{i}_vlz_db)"),
-    "probe{i}_fta_vdb": ("VdB", "FTA max velocity level re 1e-6 in/s (1 s); NaN if shorter than 1 s"),
+    "probe{i}_fta_vdb": ("VdB", "FTA max velocity level re 1e-6 in/s (1 s) over the [assessment] vibration bands "
+                                "(default 4-80 Hz); NaN if shorter than 1 s"),
     "receiver_{name}_fta_vdb": ("VdB", "FTA level of the free field at the receiver (receiver_fta_vdb)"),
     "receiver_{name}_floor_fta_vdb": ("VdB", "FTA level on the floor of the receiver's building (floor_fta_vdb)"),
-    "receiver_{name}_floor_vdb_max": ("VdB", "highest one-third-octave floor level (floor_vdb_max)"),
+    "receiver_{name}_floor_vdb_max": ("VdB", "highest one-third-octave floor level of the vibration bands "
+                                             "(floor_vdb_max)"),
     "receiver_{name}_floor_vlz_db": ("dB", "GB 10070 VLz re 1e-6 m/s^2 on the floor, whole record (floor_vlz_db)"),
 }
 _RECEIVER_METRICS = ("fta_vdb", "floor_fta_vdb", "floor_vdb_max", "floor_vlz_db")
@@ -98,6 +99,7 @@ def _receiver_metrics(result) -> dict:
 def _probe_metrics(result) -> dict:
     t = np.asarray(result.time, dtype=float)
     fs = sampling_rate(t) if t.size > 1 else np.nan
+    edges = case_assessment(getattr(result, "case_toml", "")).edges("vibration")
     out = {}
     for i in range(len(result.probe_x)):
         d, v, a = (np.asarray(result[k][:, i], dtype=float) for k in ("displacement", "velocity", "acceleration"))
@@ -107,30 +109,8 @@ def _probe_metrics(result) -> dict:
         out[f"probe{i}_acceleration_rms"] = float(np.sqrt(np.mean(a ** 2)))
         out[f"probe{i}_vlz_db"] = _or_nan(lambda: record_vlz(a, fs))
         out[f"probe{i}_vlz_max_db"] = _or_nan(lambda: vlz_max(a, fs)[0])
-        out[f"probe{i}_fta_vdb"] = _or_nan(lambda: fta_velocity_level(a=a, fs=fs))
+        out[f"probe{i}_fta_vdb"] = _or_nan(lambda: record_fta_level(a, fs, acceleration=True, edges=edges))
     return out
-
-
-def vlz_from_bands(bands: ThirdOctaveResult) -> float:
-    """Z vibration level VLz [dB re 1e-6 m/s^2] from one-third-octave band RMS of an acceleration.
-
-    Z weights (GB 10071-88, ISO 2631-1:1985) added over the 1-80 Hz bands of ``bands``.
-    """
-    nominal = bands.centres_nominal
-    z = nominal <= 80.0
-    ms_z = np.sum(10 ** (z_weighting_db(nominal[z]) / 10) * bands.rms[z] ** 2)
-    return float(10 * np.log10(ms_z / A_REF ** 2))
-
-
-def record_vlz(a, fs) -> float:
-    """Whole-record Z vibration level VLz [dB re 1e-6 m/s^2], as the HTML report computes it.
-
-    :func:`vlz_from_bands` of :func:`record_band_levels` (zero-padded to the 4.33 s the 1 Hz
-    band needs, mean squares rescaled to the record's own duration). For a record of 4.33 s or
-    more this is :func:`metrovib.assess.weighting.vlz`. ``a``: acceleration [m/s^2], ``fs``:
-    sampling rate [Hz].
-    """
-    return vlz_from_bands(record_band_levels(a, fs))
 
 
 def _or_nan(f) -> float:
@@ -155,30 +135,3 @@ def metric_units(name: str) -> tuple:
         return units, f"{stat} over the seeds of: {long}" if long else ""
     return "", ""
 
-
-
-def record_band_levels(x, fs, fmin=FMIN, fmax=FMAX, ref=A_REF) -> ThirdOctaveResult:
-    """One-third-octave levels of a whole record, zero-padded when shorter than the lowest band needs.
-
-    Mean squares are rescaled by ``n_padded / n`` so they are means over the record itself and
-    ``sum(rms^2)`` stays the record's band-limited mean square (Parseval). ``fmax`` is lowered to
-    the highest band below the Nyquist frequency.
-    """
-    x = np.asarray(x, dtype=float)
-    fmax = _highest_band(fs, fmax)
-    _, exact = third_octave_centres(fmin, fmax)
-    need = int(np.ceil(1.05 * fs / (exact[0] * (10 ** 0.05 - 10 ** -0.05))))
-    n = x.size
-    xp = np.concatenate([x, np.zeros(max(0, need - n))])
-    res = third_octave_levels(xp, fs, fmin, fmax, ref)
-    rms = res.rms * np.sqrt(xp.size / n)
-    with np.errstate(divide="ignore"):
-        return dataclasses.replace(res, rms=rms, level_db=20 * np.log10(rms / ref))
-
-
-def _highest_band(fs, fmax):
-    nominal, exact = third_octave_centres(1.0, fmax)
-    ok = exact * 10 ** 0.05 < fs / 2
-    if not np.any(ok):
-        raise ValueError(f"fs = {fs} Hz is too low for one-third-octave analysis")
-    return float(nominal[ok][-1])

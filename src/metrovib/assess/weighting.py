@@ -14,8 +14,8 @@ from types import MappingProxyType
 import numpy as np
 from scipy import signal
 
-from .bands import (A_REF, band_edges, bin_edges, check_choice, check_positive, check_signal, db20, running_rms,
-                    third_octave_levels)
+from .bands import (A_REF, EXTENSIONS, band_edges, bin_edges, check_choice, check_positive, check_signal, db20,
+                    even_extension, running_rms, third_octave_levels)
 
 __all__ = [
     "V_REF_FTA", "Z_WEIGHTS_DB", "FTA_CRITERIA_VDB", "GB10070_LIMITS_DB",
@@ -270,13 +270,19 @@ def velocity_level_db(v_rms):
     return db20(np.asarray(v_rms, dtype=float) / V_REF_FTA)
 
 
-def fta_velocity_level(a=None, v=None, *, fs, window=1.0, kind="linear", f_highpass=1.0):
+def fta_velocity_level(a=None, v=None, *, fs, window=1.0, kind="linear", f_highpass=1.0, f_lowpass=None,
+                       extension="periodic"):
     """Maximum running-RMS velocity level [VdB re 1e-6 in/s] (FTA, reference-values.md §8).
 
-    Give exactly one of ``a`` [m/s^2] or ``v`` [m/s]. Both are high-passed in the frequency
-    domain (bins below ``f_highpass`` [Hz], incl. DC, set to zero: removes offsets and
-    integration drift); acceleration is integrated there as ``V = A / (j 2 pi f)`` (circular:
-    assumes the record repeats). Then ``max L_v(running_rms(v, window, kind))``.
+    Give exactly one of ``a`` [m/s^2] or ``v`` [m/s]. Both are band-limited in the frequency
+    domain: lines below ``f_highpass`` [Hz] (incl. DC: removes offsets and integration drift) and
+    above ``f_lowpass`` are set to zero; acceleration is integrated there as ``V = A / (j 2 pi f)``.
+    The record is continued beyond its ends periodically (``extension="periodic"``: assumes the
+    record repeats) or evenly (``"even"``, :func:`metrovib.assess.bands.even_extension`: no
+    leakage of the jump between the ends of a passage into the band). Then
+    ``max L_v(running_rms(v, window, kind))``. The levels compared with criteria use the
+    ``[assessment] vibration_bands`` edges and ``extension="even"``
+    (:func:`metrovib.assess.metrics.record_fta_level`).
 
     Parameters
     ----------
@@ -291,7 +297,11 @@ def fta_velocity_level(a=None, v=None, *, fs, window=1.0, kind="linear", f_highp
     kind : {"linear", "exponential"}
         Averaging of :func:`running_rms`.
     f_highpass : float
-        High-pass cut-off [Hz], 0 < f_highpass < fs/2: bins below it are set to zero.
+        High-pass cut-off [Hz], 0 < f_highpass < fs/2: lines below it are set to zero.
+    f_lowpass : float, optional
+        Low-pass cut-off [Hz], above ``f_highpass``: lines above it are set to zero (default none).
+    extension : {"periodic", "even"}
+        How the record is continued beyond its ends for the FFT.
 
     Returns
     -------
@@ -304,11 +314,15 @@ def fta_velocity_level(a=None, v=None, *, fs, window=1.0, kind="linear", f_highp
     fs, fhp = check_positive(fs, "fs", "Hz"), check_positive(f_highpass, "f_highpass", "Hz")
     if fhp >= fs / 2:
         raise ValueError(f"f_highpass: must be below fs/2 = {fs / 2} Hz, got {fhp}")
-    f = np.fft.rfftfreq(x.size, 1.0 / fs)
-    spec = np.fft.rfft(x)
-    keep = f >= fhp
+    flp = np.inf if f_lowpass is None else check_positive(f_lowpass, "f_lowpass", "Hz")
+    if flp <= fhp:
+        raise ValueError(f"f_lowpass: must be above f_highpass = {fhp} Hz, got {f_lowpass}")
+    y = even_extension(x) if check_choice(extension, "extension", EXTENSIONS) == "even" else x
+    f = np.fft.rfftfreq(y.size, 1.0 / fs)
+    spec = np.fft.rfft(y)
+    keep = (f >= fhp) & (f <= flp)
     spec = np.where(keep, spec, 0.0)
     if v is None:
         spec[keep] /= 2j * np.pi * f[keep]
-    _, r = running_rms(np.fft.irfft(spec, x.size), fs, window, kind)
+    _, r = running_rms(np.fft.irfft(spec, y.size)[: x.size], fs, window, kind)
     return float(velocity_level_db(r.max()))

@@ -20,16 +20,16 @@ from pydantic import BaseModel, ValidationError
 
 from ..errors import CaseError, key_text
 from .cross_checks import cross_section_errors, source_keys_of
-from .params import OutputParams, RunParams
+from .params import AssessmentParams, OutputParams, RunParams
 from .registry import CONTACTS, IRREGULARITIES, SECTION_PARSERS, TRACKS, VEHICLES
 
 __all__ = ["Case", "load_case", "case_from_dict", "case_key", "SECTIONS"]
 
-SECTIONS = ("name", "plugins", "track", "vehicle", "contact", "irregularity", "run", "output",
+SECTIONS = ("name", "plugins", "track", "vehicle", "contact", "irregularity", "run", "output", "assessment",
             "tunnel", "soil", "receivers", "propagation")
-_MODEL_SECTIONS = ("track", "vehicle", "contact", "irregularity", "run", "output")
+_MODEL_SECTIONS = ("track", "vehicle", "contact", "irregularity", "run", "output", "assessment")
 _DEFAULTS = {"contact": {"model": "hertz", "wheel_radius": 0.43}, "irregularity": {"model": "none"},
-             "output": {}}
+             "output": {}, "assessment": {}}
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,8 @@ class Case:
     more_irregularities : tuple of pydantic models
         Further excitation sources of a ``[[irregularity]]`` list (the first is ``irregularity``);
         every wheel sees the sum of all (:attr:`irregularities`).
+    assessment : AssessmentParams
+        ``[assessment]``: the band ranges of the levels compared with criteria.
     """
 
     name: str
@@ -65,6 +67,7 @@ class Case:
     plugins: tuple = ()
     ground: Any = None
     more_irregularities: tuple = ()
+    assessment: AssessmentParams = AssessmentParams()
 
     @property
     def irregularities(self) -> tuple:
@@ -231,6 +234,7 @@ def case_from_dict(data: Mapping[str, Any], base_dir=".") -> Case:
     sections["more_irregularities"] = tuple(sources[1:])
     sections["run"] = _validate(RunParams, data.get("run"), "run", errors)
     sections["output"] = _validate(OutputParams, data.get("output"), "output", errors)
+    sections["assessment"] = _validate(AssessmentParams, data.get("assessment"), "assessment", errors)
     ground = _owned_sections("ground", data, errors)
     errors += cross_section_errors(sections["track"], sections["vehicle"], sections["contact"], sources,
                                    sections["run"], sections["output"], Path(base_dir))

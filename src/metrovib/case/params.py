@@ -1,7 +1,9 @@
 """Case-file schemas: the base of every schema, the constrained number types, ``[run]`` and ``[output]``.
 
 Each section of a case file (``docs/case-format.md``) is validated by a pydantic model at the input
-boundary. Unknown keys are rejected; every number carries its unit in the field description.
+boundary; ``[assessment]`` (:class:`AssessmentParams`: the band ranges of the levels compared with
+criteria) is read by the assessment and the propagation stages. Unknown keys are rejected; every
+number carries its unit in the field description.
 Physics modules receive these frozen objects and never raw dicts. The schemas of the built-in
 models live with their stage: :mod:`metrovib.track.track_params`,
 :mod:`metrovib.vehicle.vehicle_params`, :mod:`metrovib.excitation.irregularity_params`.
@@ -15,7 +17,8 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = ["Params", "Positive", "NonNegative", "Finite", "NewmarkParams", "RunParams", "ProbeParams",
-           "OutputParams", "MAX_ELEMENTS", "MAX_STEPS", "MAX_SEED", "ENGINE_NAMES"]
+           "OutputParams", "AssessmentParams", "band_range_edges", "MAX_ELEMENTS", "MAX_STEPS", "MAX_SEED",
+           "ENGINE_NAMES"]
 
 #: most beam elements per layer a track may have (the assembled matrices must fit in memory)
 MAX_ELEMENTS = 1_000_000
@@ -88,3 +91,60 @@ class OutputParams(Params):
     invert_force: bool | None = Field(
         None, description="record blocked_invert_force_per_metre (time, x_node) at every node; on by itself "
                           "when the case has [tunnel] and [soil]")
+
+
+# --- assessment ------------------------------------------------------------------------------------
+def _band_number(f: float) -> int:
+    """Base-10 one-third-octave band number k (exact centre 10^(k/10) Hz) of a nominal centre [Hz]."""
+    return round(10 * math.log10(f))
+
+
+def band_range_edges(bands) -> tuple[float, float]:
+    """Lower edge of the lowest and upper edge of the highest band of ``(lowest, highest)`` nominal
+    one-third-octave centres [Hz]: exact centres 10^(k/10) (IEC 61260-1 base 10) times 10^(-+1/20)."""
+    lo, hi = (_band_number(f) for f in bands)
+    return 10 ** (lo / 10 - 0.05), 10 ** (hi / 10 + 0.05)
+
+
+BandRange = Annotated[list[Positive], Field(min_length=2, max_length=2)]
+
+
+class AssessmentParams(Params):
+    """The band ranges of the levels compared with criteria.
+
+    The ``[assessment]`` section of a case. Every overall level compared with a criterion is
+    computed from the record band-limited to its range (FFT lines outside the lower edge of the
+    lowest and the upper edge of the highest band zeroed, :func:`metrovib.assess.band_limited`): the
+    FTA velocity level (VdB) and the W_k-weighted acceleration a_w over ``vibration_bands``;
+    ground-borne noise over ``noise_bands``. A metric whose standard fixes its own range keeps it
+    (GB 10070/10071 VLz: 1-80 Hz).
+    """
+
+    vibration_bands: BandRange = Field(
+        [4.0, 80.0], description="lowest and highest one-third-octave band (nominal centres) of the overall "
+                                 "vibration levels (FTA VdB, a_w; VLz keeps GB 10071's 1-80 Hz) [Hz]")
+    noise_bands: BandRange = Field(
+        [16.0, 250.0], description="lowest and highest one-third-octave band (nominal centres) of ground-borne "
+                                   "noise (ISO 14837-1: 16-250 Hz) [Hz]")
+
+    @model_validator(mode="after")
+    def _bands(self):
+        for name in ("vibration_bands", "noise_bands"):
+            lo, hi = getattr(self, name)
+            for f in (lo, hi):
+                if not 0.98 <= f <= 1.3e4 or abs(f / 10 ** (_band_number(f) / 10) - 1) > 0.02:
+                    raise ValueError(f"@{name}: {f:g} Hz is not a nominal one-third-octave centre (IEC 61260-1: "
+                                     f"..., 3.15, 4, 5, 6.3, 8, 10, 12.5, ..., 80, 100, ... Hz, 1 Hz to 12.5 kHz)")
+            if hi < lo:
+                raise ValueError(f"@{name}: the highest band {hi:g} Hz is below the lowest {lo:g} Hz; give "
+                                 f"[lowest, highest]")
+        return self
+
+    def edges(self, which: str = "vibration") -> tuple[float, float]:
+        """(lower edge of the lowest band, upper edge of the highest band) of ``which`` range [Hz]."""
+        return band_range_edges(getattr(self, f"{which}_bands"))
+
+    @property
+    def top_edge(self) -> float:
+        """Upper edge of the highest band of any range [Hz] (what the receiver synthesis must carry)."""
+        return max(self.edges("vibration")[1], self.edges("noise")[1])

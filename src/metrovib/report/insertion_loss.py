@@ -1,9 +1,10 @@
 """Insertion loss of one track form re another: one-third-octave levels of the force into the
 ground/invert (``ground_force``) of two results, their difference, and its figure.
 
-``IL(f) = L_ref(f) - L(f)`` [dB] with ``L = 20 lg(F_rms / 1 N)`` of the dynamic part (mean
-removed) of ``ground_force`` in each one-third-octave band; positive = less force reaches the
-structure. Both results must have the same output time step.
+``IL(f) = L_ref(f) - L(f)`` [dB] with ``L = 20 lg(F_rms / 1 N)`` of ``ground_force`` in each
+one-third-octave band, the record continued evenly (no leakage of the train's weight arriving or
+leaving, :func:`metrovib.assess.even_extension`); positive = less force reaches the structure.
+Both results must have the same output time step.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def force_levels(time, force, fmin=4.0, fmax=200.0):
     g = np.asarray(force, dtype=float)
     fs = 1.0 / float(t[1] - t[0])
     fmax = min(fmax, fs / 2 / 1.13)
-    out = third_octave_levels(g - g.mean(), fs, fmin=fmin, fmax=fmax, ref=1.0)
+    out = third_octave_levels(g - g.mean(), fs, fmin=fmin, fmax=fmax, ref=1.0, extension="even")
     return out.centres_nominal, out.level_db
 
 

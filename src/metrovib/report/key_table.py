@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel
 
-from ..case.params import NewmarkParams, OutputParams, ProbeParams, RunParams
+from ..case.params import AssessmentParams, NewmarkParams, OutputParams, ProbeParams, RunParams
 from ..case.registry import CONTACTS, IRREGULARITIES, TRACKS, VEHICLES
 from ..track.track_params import (AbsorbingParams, BallastSection, BeamSection, DiscreteSupport, MassSection,
                                   Rayleigh, SlabSection, SpringDashpot, SpringOverride, TrackSection)
@@ -41,6 +41,8 @@ def _sections():
             yield f'`{section}.model = "{name}"`', title, key_rows(schema, f"{section}.")
     yield "`[run]`", "", key_rows(RunParams, "run.") + key_rows(NewmarkParams, "run.newmark.")
     yield "`[output]`", "", key_rows(OutputParams, "output.") + key_rows(ProbeParams, "output.probes[].")
+    yield "`[assessment]`", (AssessmentParams.__doc__ or "").strip().splitlines()[0], \
+        key_rows(AssessmentParams, "assessment.")
     train_car = getattr(vehicles_full, "TrainCarParams", None)
     if train_car is not None:
         yield "`vehicle.cars[]` (train entries)", "", key_rows(train_car, "vehicle.cars[].")
