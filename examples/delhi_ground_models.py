@@ -61,8 +61,10 @@ def ground_with(case, soil) -> GroundSpec:
 def main(quick: bool = False, report=None) -> dict:
     case = metrovib.load_case(HERE / "delhi_receivers.toml")
     r = case.run
+    # a cut at 45 / 63 Hz for speed: the overall levels then cover the bands up to 40 / 50 Hz
     changes = {"run.x_end": r.x_start + (0.6 if quick else 1.5) * r.speed, "propagation.fmax": 45.0 if quick else 63.0,
-               "propagation.freq_step": 6.0 if quick else 1.0, "propagation.x_window": 6.0 if quick else 30.0}
+               "propagation.freq_step": 6.0 if quick else 1.0, "propagation.x_window": 6.0 if quick else 30.0,
+               "assessment.vibration_bands": [4.0, 40.0 if quick else 50.0]}
     if quick:
         changes["receivers"] = case.to_dict()["receivers"][:1]
     case = case.updated(changes)

@@ -31,6 +31,7 @@ def _case():
                 soil=dict(model="full_space", shear_wave_speed=250.0, compression_wave_speed=700.0,
                           density=1900.0, loss_factor=0.1),
                 propagation=dict(fmax=14.0, freq_step=2.0, coupling_freq_step=7.0, x_window=4.0),
+                assessment=dict(vibration_bands=[4.0, 10.0]),      # fmax 14 Hz: levels up to the 10 Hz band
                 receivers=[dict(name="above", x=30.0, y=0.0, z=15.0, building="wood_frame_house",
                                 building_method="detailed")])
     return metrovib.case_from_dict(base)
@@ -115,8 +116,8 @@ def test_sweeps_carry_the_receiver_levels_in_their_summary(runs, tmp_path, monke
         assert row["receiver_above_floor_vdb_max"] == float(member["floor_vdb_max"][0])
         assert row["receiver_above_fta_vdb"] == float(member["receiver_fta_vdb"][0])
         assert row["receiver_above_floor_vlz_db"] == float(member["floor_vlz_db"][0])
-    assert metric_units("receiver_above_floor_vdb_max") == ("VdB", "highest one-third-octave floor level "
-                                                                   "(floor_vdb_max)")
+    assert metric_units("receiver_above_floor_vdb_max") == ("VdB", "highest one-third-octave floor level of the "
+                                                                   "vibration bands (floor_vdb_max)")
     assert metric_units("receiver_a_b_floor_fta_vdb_mean")[0] == "VdB"
 
 

@@ -29,8 +29,10 @@ GROUND_FILES = {"delhi_ground_rigid.toml": ["above", "y10", "y20", "y30"]}
 CASES = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("sweep_") and p.name not in GROUND_FILES)
 SWEEPS = {"sweep_small.toml": 8, "sweep_paper.toml": 400}
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
-#: cases with [[receivers]] -> (receiver, FTA floor level [VdB] of a 1 s window of the passage)
-RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 37.78)}
+#: cases with [[receivers]] -> (receiver, FTA floor level [VdB] of a 1 s window of the passage, over the
+#: 5-40 Hz bands: was 37.78 VdB from 1 Hz up to fmax = 40 Hz, before levels were band-limited, band
+#: levels leakage-free and the force record continued steadily before and after the run)
+RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 35.84)}
 STEPS = 400
 
 
@@ -103,13 +105,15 @@ def test_delhi_band_script_runs_and_finds_p2_of_the_paper_track(capsys):
 
 @pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
 def test_receiver_example_runs_to_the_building(name):
-    # the first 1 s of the run (the leading bogie approaching the receivers 8-20 m ahead), up to 40 Hz
+    # the first 1 s of the run (the leading bogie approaching the receivers 8-20 m ahead), levels over
+    # the 5-40 Hz bands (the 4 Hz band needs a longer record; fmax 56 Hz, 10 lines above 44.7 Hz)
     from metrovib.propagation import with_receivers
 
     case = metrovib.load_case(EXAMPLES / name)
     r = case.run
-    short = case.updated({"run.x_end": r.x_start + 1.0 * r.speed, "propagation.fmax": 40.0,
-                          "propagation.freq_step": 1.0, "propagation.x_window": 20.0})
+    short = case.updated({"run.x_end": r.x_start + 1.0 * r.speed, "propagation.fmax": 56.0,
+                          "propagation.freq_step": 1.0, "propagation.x_window": 20.0,
+                          "assessment.vibration_bands": [4.0, 40.0]})
     res = with_receivers(metrovib.simulate(short), short.ground)
     receiver, expected = RECEIVER_CASES[name]
     i = res.coords["receiver"].index(receiver)
@@ -156,7 +160,8 @@ def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings():
         case = metrovib.load_case(EXAMPLES / name)
         r = case.run
         short = case.updated({"run.x_end": r.x_start + 1.0 * r.speed, "propagation.fmax": 56.0,
-                              "propagation.freq_step": 2.0, "propagation.x_window": 20.0})
+                              "propagation.freq_step": 2.0, "propagation.x_window": 20.0,
+                              "assessment.vibration_bands": [4.0, 40.0]})
         res = with_receivers(metrovib.simulate(short), short.ground)
         bands = list(np.round(res.coords["band"], 1))
         level[name] = res["floor_vdb"][bands.index(40.0), res.coords["receiver"].index("y10")]

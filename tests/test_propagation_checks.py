@@ -17,10 +17,13 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _short(name, fmax, step):
+    """1 s of the example with levels up to the 40 Hz band (an fmax below the upper edge of the
+    highest [assessment] vibration band is an error of the case)."""
     case = metrovib.load_case(EXAMPLES / name)
     r = case.run
     return case.updated({"run.x_end": r.x_start + 1.0 * r.speed, "propagation.fmax": fmax,
-                         "propagation.freq_step": step, "propagation.x_window": 20.0}), r.dt * case.output.every
+                         "propagation.freq_step": step, "propagation.x_window": 20.0,
+                         "assessment.vibration_bands": [4.0, 40.0]}), r.dt * case.output.every
 
 
 def _cut_record(fmax, dt=1e-3, n=1000):

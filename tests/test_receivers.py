@@ -10,6 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 import metrovib
+from metrovib.case.params import AssessmentParams
 from metrovib.cli.main import app
 from metrovib.errors import CaseError
 from metrovib.ground import point_receptance
@@ -25,6 +26,10 @@ TUNNEL = dict(model="pip_thin", radius=3.0, thickness=0.25, E=50e9, poisson=0.3,
 SOIL = dict(model="full_space", shear_wave_speed=250.0, compression_wave_speed=700.0, density=1900.0,
             loss_factor=0.1)
 PROP = dict(fmax=30.0, freq_step=1.0, x_window=12.0)
+#: the levels of these short, cheap runs (fmax 30 Hz) over the bands up to 25 Hz: an fmax below the
+#: upper edge of the highest vibration band is an error of the case
+ASSESS = dict(vibration_bands=[4.0, 25.0], noise_bands=[16.0, 25.0])
+ASSESSMENT = AssessmentParams(**ASSESS)
 RECEIVERS = [dict(name="above", x=30.0, y=0.0, z=12.0, building="2-4_story_masonry"),
              dict(name="side", x=30.0, y=10.0, z=12.0)]
 
@@ -37,7 +42,7 @@ def _case(**ground):
     base["irregularity"] = {"model": "none"}
     base["run"].update(speed=20.0, dt=5e-4, x_start=18.0, x_end=42.0)
     base["output"] = {"probes": [{"layer": "base", "x": 30.0}], "every": 2}
-    base.update({"tunnel": TUNNEL, "soil": SOIL, "propagation": PROP, "receivers": RECEIVERS})
+    base.update({"tunnel": TUNNEL, "soil": SOIL, "propagation": PROP, "receivers": RECEIVERS, "assessment": ASSESS})
     base.update(ground)
     return metrovib.case_from_dict({k: v for k, v in base.items() if v is not None})
 
@@ -119,7 +124,7 @@ def test_rigid_coupling_keeps_the_blocked_force(run_with_receivers):
     case, res, _ = run_with_receivers
     g = _ground(coupling="rigid", track_factor=2.0)
     new, _, attrs = propagate({"blocked_invert_force_per_metre": res["blocked_invert_force_per_metre"]},
-                              res.time, build_track(case.track), g)
+                              res.time, build_track(case.track), g, assessment=ASSESSMENT)
     np.testing.assert_array_equal(new["invert_force_per_metre"], 2.0 * res["blocked_invert_force_per_metre"])
     assert attrs["coupling"] == "rigid" and np.all(new["substructure_force_change"] == 0)
 
@@ -140,7 +145,7 @@ def test_receiver_history_is_real_causal_and_its_spectrum_is_force_times_transfe
     track = build_track(_case().track)
     g = _ground(receivers=RECEIVERS[:1], coupling="rigid", track_factor=1.0, fmax=60.0, freq_step=0.25)
     t, f = _pulse(track)
-    new, _, _ = propagate({"blocked_invert_force_per_metre": f}, t, track, g)
+    new, _, _ = propagate({"blocked_invert_force_per_metre": f}, t, track, g, assessment=ASSESSMENT)
     u = new["receiver_displacement"][:, 0]
     assert u.dtype == float and np.all(np.isfinite(u))
     # causal: nothing (beyond the hysteretic precursor, ~eta/5 of the peak) before the P wave
@@ -265,14 +270,15 @@ def test_the_report_shows_the_detailed_building_adjustment_and_its_sources(run_w
     import tomli_w
 
     from metrovib.ground.buildings import SOURCES
-    from metrovib.propagation.receiver_metrics import receiver_levels
+    from metrovib.propagation.receiver_metrics import receiver_levels, vibration_range
     from metrovib.report.receiver_section import _adjustment_parts, _table, receivers_section
 
     case, _, r = run_with_receivers
     rec = (case.ground.receivers[0].model_copy(update={"building_method": "detailed"}), case.ground.receivers[1])
     g = dataclasses.replace(case.ground, receivers=rec)
     dt = float(r.time[1] - r.time[0])
-    new = receiver_levels(r["receiver_velocity"], dt, g, r.coords["band_exact"])
+    bands = r.coords["band_exact"]
+    new = receiver_levels(r["receiver_velocity"], dt, g, bands, vibration_range(bands, ASSESSMENT))
     ds = r.to_xarray()
     for k, v in new.items():
         ds[k] = (ds[k].dims, v, ds[k].attrs)

@@ -115,14 +115,17 @@ def test_third_octave_bands_and_lines():
 
 
 def test_force_density_of_incoherent_equal_forces():
-    # N forces of rms F in one band, spread over L: FD = F sqrt(N / L) exactly (Parseval)
+    # N forces of rms F in one band, spread over L: FD = F sqrt(N / L) (Parseval). The record is
+    # continued evenly (no leakage of a passage's ends): a sine that does not end with zero slope
+    # kinks at the joins and leaks a little out of its band (here 0.044 dB; the plain periodogram
+    # was exact for these whole periods, but leaks a passage's ends into every band)
     dt, n, N, L = 1e-3, 4000, 4, 20.0
     t = np.arange(n) * dt
     freqs = [31.0, 32.0, 33.0, 34.0]                       # all inside the 31.6 Hz band, on lines
     F = np.column_stack([100.0 * np.sqrt(2) * np.sin(2 * np.pi * f * t + k) for k, f in enumerate(freqs)])
     LF = force_density(F, dt, L, [10 ** 1.5, 100.0])
-    assert abs(LF[0] - 20 * np.log10(100.0 * np.sqrt(N / L))) < 1e-6
-    assert LF[1] < LF[0] - 100                               # nothing in the 100 Hz band
+    assert abs(LF[0] - 20 * np.log10(100.0 * np.sqrt(N / L))) < 0.05
+    assert LF[1] < LF[0] - 40                                # nothing in the 100 Hz band (-47 dB: the kinks)
 
 
 def test_line_transfer_mobility_is_the_energy_sum_of_point_mobilities():

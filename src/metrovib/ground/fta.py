@@ -147,19 +147,26 @@ def force_density(force, dt, length, bands):
 
     Definition (FTA 2018 §6.5): the force per square root of length of an equivalent line of
     incoherent point forces, ``FD_b^2 = sum_j F_j,b^2 / L`` with F_j,b the band rms of source j
-    (Parseval over the FFT lines within the band edges f_c 10^(+-1/20)). For a metrovib run use
-    the wheel-rail (or ground) forces of the axles and L the train length; for a force-per-metre
-    field on nodes use ``F_j = f_j dx``. ``L_F + TM_line`` is then the velocity level
-    (see :func:`velocity_levels`).
+    over the record and L the **train length** (the line the sources occupy). For a metrovib run
+    use the wheel-rail (or ground) forces of the axles, or for a force-per-metre field on nodes
+    ``F_j = f_j dx``, and L the train's length (:func:`metrovib.vehicle.train_length`); ``L_F +
+    TM_line`` is then the velocity level (see :func:`velocity_levels`).
+
+    The band rms is the periodogram of each record continued evenly (the record and its time
+    reverse, :func:`metrovib.assess.even_extension`; Parseval over the FFT lines within the band
+    edges f_c 10^(+-1/20)). A force record of a passage starts with the train standing on the
+    track and ends without it (or elsewhere): a plain periodogram would leak the jump between its
+    ends, a 1/f floor, into every band; the even extension is continuous at its joins and keeps
+    the record's mean square and uniform time weighting.
 
     Parameters
     ----------
     force : array_like, shape (n_time, n_source)
-        Point-force histories [N] (the mean is removed).
+        Point-force histories [N].
     dt : float
         Time step [s].
     length : float
-        Length occupied by the sources [m].
+        Length L occupied by the sources: the train length [m].
     bands : array_like, shape (n_bands,)
         Centre frequencies [Hz].
 
@@ -167,12 +174,16 @@ def force_density(force, dt, length, bands):
     -------
     ndarray, shape (n_bands,)
     """
+    from ..assess.bands import even_extension
+
     f = np.asarray(force, dtype=float)
     if f.ndim == 1:
         f = f[:, None]
-    f = f - f.mean(axis=0)
-    n = f.shape[0]
-    spec = np.abs(rfft(f, axis=0)) ** 2
+    if not length > 0:
+        raise CaseError(f"length: the length of the line of sources must be > 0 m (got {length!r})", key="length")
+    y = even_extension(f - f.mean(axis=0))
+    n = y.shape[0]
+    spec = np.abs(rfft(y, axis=0)) ** 2
     spec[1:] *= 2.0
     if n % 2 == 0:
         spec[-1] /= 2.0

@@ -11,8 +11,18 @@ half-space). This module is the glue between them and a metrovib run:
   one-third-octave levels, FTA building adjustments and criteria, as result variables. The
   receivers see the change of the invert force from the static state at t = 0 (the run starts in
   static equilibrium with the train standing on the track; propagating that static load would
-  switch it on at t = 0, a transient of the finite record, not of the train): receiver
-  displacements are measured from the static deflection under the train at t = 0.
+  switch it on at t = 0, a transient of the finite record, not of the train). The run also
+  starts the train abruptly at full speed and ends it abruptly: at the receivers both would be
+  steps of the quasi-static passage, broadband transients inside the record. So the force record
+  is continued ``ROLL_S`` seconds before t = 0 and after its end with its first and last patterns
+  moving on at the train's speed (:func:`rolled`: the train arriving and leaving steadily), and the
+  receivers see the change from the first state of that continuation; the histories are kept for
+  the run's own times.
+
+The bands and overall levels follow the case's ``[assessment]``
+(:mod:`metrovib.propagation.receiver_metrics`): band levels without leakage, overall levels
+band-limited to the vibration bands; the result's attributes ``propagation_vibration_bands`` and
+``propagation_vlz_bands`` say which range each overall level used.
 """
 
 from __future__ import annotations
@@ -24,14 +34,53 @@ import numpy as np
 from ..errors import CaseError, key_text
 from .ground_keys import GROUND_SECTIONS, GroundSpec, ground_from_dict
 from .invert_force import coupled_invert_force
-from .receiver_metrics import building_sources, level_bands, receiver_levels, receiver_vlz
+from .receiver_metrics import (building_sources, level_bands, receiver_levels, receiver_vlz, resolved_fmax,
+                               vibration_range)
 
-__all__ = ["propagate", "with_receivers", "propagate_dataset", "load_ground"]
+__all__ = ["propagate", "with_receivers", "propagate_dataset", "load_ground", "rolled", "ROLL_S"]
 
 log = logging.getLogger(__name__)
 
+#: seconds the force record is continued before t = 0 and after its end (:func:`rolled`)
+ROLL_S = 2.0
 
-def propagate(series: dict, time, track, ground: GroundSpec, *, workers=1, cache_dir=None) -> tuple[dict, dict, dict]:
+
+def rolled(force, dt, x_nodes, speed, seconds=ROLL_S):
+    """The force record continued before its start and after its end by its first and last patterns
+    moving on at ``speed`` (+x): ``f(x, -s) = f(x + v s, 0)``, ``f(x, T + s) = f(x - v s, T)``.
+
+    A steady train arriving and leaving instead of one that starts and stops abruptly (module
+    docstring); the patterns are interpolated linearly between nodes and are zero where they come
+    from beyond the track's ends.
+
+    Parameters
+    ----------
+    force : ndarray, shape (n_time, n_node)
+        Force per metre on the nodes [N/m].
+    dt : float
+        Time step [s].
+    x_nodes : ndarray, shape (n_node,)
+        Node positions [m], increasing.
+    speed : float
+        Train speed [m/s] (0 or None: no continuation).
+    seconds : float
+        Duration of each continuation [s].
+
+    Returns
+    -------
+    (ndarray, shape (n_time + 2 n_roll, n_node), int n_roll)
+    """
+    n = int(round(seconds / dt)) if speed else 0
+    if n == 0:
+        return force, 0
+    shift = speed * dt * np.arange(1, n + 1)
+    pre = np.array([np.interp(x_nodes + d, x_nodes, force[0], left=0.0, right=0.0) for d in shift[::-1]])
+    post = np.array([np.interp(x_nodes - d, x_nodes, force[-1], left=0.0, right=0.0) for d in shift])
+    return np.concatenate([pre, force, post]), n
+
+
+def propagate(series: dict, time, track, ground: GroundSpec, *, assessment=None, train_length=None, speed=None,
+              workers=1, cache_dir=None) -> tuple[dict, dict, dict]:
     """Receivers of a run: the invert force, the receiver histories and their levels.
 
     Parameters
@@ -44,6 +93,15 @@ def propagate(series: dict, time, track, ground: GroundSpec, *, workers=1, cache
         The assembled track of the run.
     ground : GroundSpec
         Tunnel, soil, receivers and options.
+    assessment : AssessmentParams, optional
+        The case's ``[assessment]``: the bands of the levels (default 4-80 Hz vibration, 16-250 Hz
+        noise).
+    train_length : (float, str), optional
+        The train's length [m] for the force density and how it was found
+        (:func:`metrovib.vehicle.train_length`); default the modelled track length.
+    speed : float, optional
+        Train speed [m/s]: the force record is continued before and after the run at this speed
+        (:func:`rolled`); default none (the receivers see the run start and stop abruptly).
     workers, cache_dir :
         Processes over frequencies and the transfer-function cache
         (:func:`metrovib.ground.receiver_response`); a ``distributed.Client`` for Dask.
@@ -52,31 +110,54 @@ def propagate(series: dict, time, track, ground: GroundSpec, *, workers=1, cache
     -------
     (variables, coords, attrs)
         New series by name (:data:`RECEIVER_VARIABLES`), coordinates (``receiver``, ``band``) and
-        attributes (coupling, counts of the transfer functions, wall times).
+        attributes (coupling, counts of the transfer functions, the band ranges of the levels,
+        wall times).
+
+    Raises
+    ------
+    CaseError
+        When ``propagation.fmax`` (or the output's sampling rate) cuts a band of the
+        ``[assessment]`` vibration range.
     """
     import time as _time
 
+    from ..assess.record_levels import range_description
+    from ..case.params import AssessmentParams
     from ..ground import force_density
 
     if "blocked_invert_force_per_metre" not in series:
         raise CaseError("result: has no blocked_invert_force_per_metre (run the case with [tunnel], [soil] "
                         "and [[receivers]], or [output] invert_force = true)", key="invert_force")
+    assessment = assessment or AssessmentParams()
     t0 = _time.perf_counter()
     dt = float(time[1] - time[0])
     fb = np.asarray(series["blocked_invert_force_per_metre"], dtype=float)
-    cf = coupled_invert_force(fb, dt, track, ground, cache_dir=cache_dir)
-    t1 = _time.perf_counter()
-    out = {"invert_force_per_metre": cf.force}
+    fmax = resolved_fmax(ground.propagation.fmax, assessment, fb.shape[0], dt)
+    bands_nominal, bands = level_bands(fb.shape[0], dt, fmax, assessment)
+    vib = vibration_range(bands, assessment, fmax=fmax)
     x_nodes = track.x_nodes
-    bands_nominal, bands = level_bands(fb.shape[0], dt, ground.propagation.fmax)
+    fb_ext, n_roll = rolled(fb, dt, x_nodes, speed)
+    cf = coupled_invert_force(fb_ext, dt, track, ground, fmax=fmax, cache_dir=cache_dir)
+    run = slice(n_roll, n_roll + fb.shape[0])
+    t1 = _time.perf_counter()
+    out = {"invert_force_per_metre": cf.force[run]}
     dx = track.element_length
+    length, length_how = train_length or (track.length, "modelled track length (no vehicle given)")
     with np.errstate(divide="ignore"):
-        fd_b = force_density(ground.propagation.track_factor * fb * dx, dt, track.length, bands)
-        fd = force_density(cf.force * dx, dt, track.length, bands)
+        fd_b = force_density(ground.propagation.track_factor * fb * dx, dt, length, bands)
+        fd = force_density(cf.force[run] * dx, dt, length, bands)
     out["force_density"] = fd
     out["substructure_force_change"] = fd - fd_b
+    nom_vib = bands_nominal[vib[0]]
     attrs = {"coupling": cf.coupling, "track_factor": ground.propagation.track_factor,
-             "wall_time_coupling_s": t1 - t0}
+             "force_density_length_m": float(length), "force_density_length": length_how,
+             "vibration_bands": range_description(nom_vib[0], nom_vib[-1], vib[1]),
+             "vibration_band_lower_hz": vib[1][0], "vibration_band_upper_hz": vib[1][1],
+             "vlz_bands": "band 1-80 Hz one-third-octave centres (GB 10071), edges 0.8913-89.13 Hz, "
+                          "record evenly extended",
+             "noise_bands": range_description(*assessment.noise_bands, assessment.edges("noise"), extension=False),
+             "band_levels": "one-third-octave rms over the record, evenly extended (no leakage of its ends)",
+             "fmax": float(fmax), "roll_s": n_roll * dt, "wall_time_coupling_s": t1 - t0}
     coords = {"band": bands_nominal, "band_exact": bands}
     if ground.receivers:
         pts = ground.points
@@ -84,31 +165,39 @@ def propagate(series: dict, time, track, ground: GroundSpec, *, workers=1, cache
         keep = np.ones(x_nodes.size, dtype=bool)
         if p.x_window is not None:
             keep = (x_nodes >= pts[:, 0].min() - p.x_window) & (x_nodes <= pts[:, 0].max() + p.x_window)
-        # the change from the static state at t = 0 (module docstring): no switch-on transient
+        # the change from the first (static) state (module docstring): no switch-on transient
         dyn = cf.force[:, keep] - cf.force[0, keep]
-        rr = ground.model.receiver_response(dyn, x_nodes[keep], dt, pts, fmax=p.fmax, tol=p.tol,
+        rr = ground.model.receiver_response(dyn, x_nodes[keep], dt, pts, fmax=fmax, tol=p.tol,
                                             freq_step=p.freq_step, workers=workers, cache_dir=cache_dir)
-        out.update(receiver_displacement=rr.displacement, receiver_velocity=rr.velocity,
-                   receiver_acceleration=rr.acceleration,
+        out.update(receiver_displacement=rr.displacement[run], receiver_velocity=rr.velocity[run],
+                   receiver_acceleration=rr.acceleration[run],
                    receiver_x=pts[:, 0], receiver_y=pts[:, 1], receiver_z=pts[:, 2],
                    receiver_building=np.array([r.building or "" for r in ground.receivers], dtype=str))
-        out.update(receiver_levels(rr.velocity, dt, ground, bands))
-        out.update(receiver_vlz(rr.acceleration, dt, out["building_adjustment"], ground))
+        out.update(receiver_levels(out["receiver_velocity"], dt, ground, bands, vib))
+        out.update(receiver_vlz(out["receiver_acceleration"], dt, out["building_adjustment"], ground))
         coords["receiver"] = [r.name for r in ground.receivers]
         info = rr.attrs
         attrs.update(transfer_n_modes_max=int(np.max(info["n_modes"])),
                      transfer_n_xi_max=int(np.max(info["n_xi"])),
                      transfer_converged=int(bool(np.all(info["converged"]))),
-                     transfer_n_freqs=int(len(info["transfer_freqs"])), fmax=float(p.fmax),
+                     transfer_n_freqs=int(len(info["transfer_freqs"])),
                      building_sources=building_sources(ground),
                      wall_time_receivers_s=_time.perf_counter() - t1)
     return out, coords, attrs
 
 
+def _case_inputs(case) -> dict:
+    """What :func:`propagate` takes from the run's case: its ``[assessment]``, the train length and speed."""
+    from ..vehicle.full_car import train_length
+
+    return {"assessment": case.assessment, "train_length": train_length(case.vehicle), "speed": case.run.speed}
+
+
 def with_receivers(result, ground: GroundSpec, track=None, *, workers=1, cache_dir=None):
     """A copy of a :class:`~metrovib.results.result.Result` with :func:`propagate`'s variables added.
 
-    ``track`` defaults to the track rebuilt from the result's resolved case.
+    ``track`` defaults to the track rebuilt from the result's resolved case; the case's
+    ``[assessment]`` and its train's length go to :func:`propagate`.
 
     Parameters
     ----------
@@ -123,15 +212,15 @@ def with_receivers(result, ground: GroundSpec, track=None, *, workers=1, cache_d
     """
     import dataclasses
 
-    if track is None:
-        import tomllib
+    from ..assess.assessment import rebuild_case
 
-        from ..case.config import case_from_dict
+    case = rebuild_case(result.case_toml)
+    if track is None:
         from ..track.forms import build_track
 
-        track = build_track(case_from_dict(tomllib.loads(result.case_toml)).track)
+        track = build_track(case.track)
     new, coords, attrs = propagate(result.series, result.time, track, ground, workers=workers,
-                                   cache_dir=cache_dir)
+                                   cache_dir=cache_dir, **_case_inputs(case))
     import tomli_w
 
     return dataclasses.replace(result, series={**result.series, **new}, coords={**result.coords, **coords},
@@ -143,8 +232,9 @@ def propagate_dataset(ds, ground: GroundSpec, *, workers=1, cache_dir=None, base
     """Receivers of a saved run (``metrovib propagate``): an :class:`xarray.Dataset` of the new variables.
 
     ``ds`` is a result file opened with :func:`metrovib.results.result.open_result`; its resolved case
-    rebuilds the track. The dataset holds the receiver variables, their coordinates, the ground
-    case (``ground`` attribute, TOML) and the run's case (``case``).
+    rebuilds the track and gives the ``[assessment]`` and the train's length. The dataset holds the
+    receiver variables, their coordinates, the ground case (``ground`` attribute, TOML) and the
+    run's case (``case``).
 
     Parameters
     ----------
@@ -170,7 +260,7 @@ def propagate_dataset(ds, ground: GroundSpec, *, workers=1, cache_dir=None, base
     track = build_track(case.track)
     series = {"blocked_invert_force_per_metre": ds["blocked_invert_force_per_metre"].values}
     new, coords, attrs = propagate(series, ds["time"].values, track, ground, workers=workers,
-                                   cache_dir=cache_dir)
+                                   cache_dir=cache_dir, **_case_inputs(case))
     from ..results.result import COORDS, VARIABLES
     from ..results.result_format import FORMAT_ATTRIBUTE, RESULT_FORMAT_VERSION
 

@@ -67,7 +67,10 @@ class PropagationParams(Params):
     track_factor: Positive = Field(
         2.0, description="force on the tunnel per force of the modelled track (2: half-track model, both "
                          "rails in phase) [-]")
-    fmax: Positive = Field(100.0, description="highest frequency propagated [Hz]; lines above are zero")
+    fmax: Positive | None = Field(
+        None, description="highest frequency propagated [Hz]; lines above are zero. Default: the upper edge of "
+                          "the highest [assessment] band (noise_bands: 281.8 Hz for 250 Hz) plus 10 / T, at most the "
+                          "Nyquist frequency; a value below the upper edge of the highest vibration band is an error")
     freq_step: Positive = Field(
         0.5, description="frequency step of the transfer functions and of the coupling correction, "
                          "interpolated onto the FFT lines [Hz]")
@@ -187,6 +190,26 @@ class GroundSpec:
         return out
 
 
+def _fmax_errors(prop, raw_assessment) -> list[str]:
+    """``propagation.fmax`` against the case's ``[assessment]`` vibration bands (raw; an invalid
+    ``[assessment]`` is reported by the case itself)."""
+    from ..case.params import AssessmentParams
+
+    if prop is None or prop.fmax is None:
+        return []
+    try:
+        a = AssessmentParams.model_validate(raw_assessment if raw_assessment is not None else {})
+    except ValidationError:
+        return []
+    upper = a.edges("vibration")[1]
+    if prop.fmax >= upper:
+        return []
+    return [f"propagation.fmax: {prop.fmax:g} Hz cuts the bands of assessment.vibration_bands = {a.vibration_bands} "
+            f"(upper edge {upper:.4g} Hz), which the overall levels need; allowed: >= {upper:.4g} Hz (plus the "
+            f"10 / T margin of metrovib check), or leave fmax out (the default covers the assessment's bands), or "
+            f"narrow assessment.vibration_bands"]
+
+
 def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False) -> GroundSpec | None:
     """Validate the propagation sections of ``data`` (problems appended to ``errors``).
 
@@ -203,7 +226,9 @@ def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False)
         ``format_errors(exc, schema, prefix)`` turns a pydantic error into the case's messages
         (:func:`metrovib.case.config._format_errors`).
     need_receivers : bool
-        Whether at least one ``[[receivers]]`` entry is required [-].
+        Whether at least one ``[[receivers]]`` entry is required [-] (a GROUND.toml: then
+        ``propagation.fmax`` is checked against the run's ``[assessment]`` when it is propagated,
+        otherwise against the case's here).
 
     Returns
     -------
@@ -236,6 +261,8 @@ def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False)
     layered = isinstance(data.get("soil"), dict) and data["soil"].get("model") == "half_space"
     soil = one(LayeredSoilParams if layered else SoilParams, data["soil"], "soil") if "soil" in data else None
     prop = one(PropagationParams, data.get("propagation", {}), "propagation")
+    if not need_receivers:
+        errors.extend(_fmax_errors(prop, data.get("assessment")))
     raw_rec = data.get("receivers", [])
     receivers = []
     if not isinstance(raw_rec, list):

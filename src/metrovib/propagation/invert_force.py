@@ -106,7 +106,7 @@ def track_foot_stiffness(track, freqs, xi):
     return out
 
 
-def coupled_invert_force(blocked, dt, track, ground: GroundSpec, *, cache_dir=None) -> CoupledForce:
+def coupled_invert_force(blocked, dt, track, ground: GroundSpec, *, fmax=None, cache_dir=None) -> CoupledForce:
     """The force entering the tunnel from the run's rigid-invert force (module docstring).
 
     Parameters
@@ -118,13 +118,16 @@ def coupled_invert_force(blocked, dt, track, ground: GroundSpec, *, cache_dir=No
     track : TrackSystem
         The assembled track of the run (its node grid and matrices).
     ground : GroundSpec
+    fmax : float, optional
+        Highest frequency corrected [Hz] (default ``propagation.fmax``, or the Nyquist frequency when
+        that is left to its default: :func:`metrovib.propagation.receiver_metrics.resolved_fmax`).
     cache_dir : path, optional
         Cache of the correction table (keyed by track matrices, tunnel, soil, grids).
 
     Returns
     -------
     CoupledForce
-        With the correction applied on the lines up to ``propagation.fmax`` (above: the blocked
+        With the correction applied on the lines up to ``fmax`` (above: the blocked
         force); the 0 Hz line takes the real part of the correction at the first frequency. The
         correction acts on the change from the static state at t = 0, ``f(t) - f(0)``: the record
         starts from equilibrium, and transforming the static load itself would switch it on
@@ -143,7 +146,7 @@ def coupled_invert_force(blocked, dt, track, ground: GroundSpec, *, cache_dir=No
     lines = rfftfreq(n_ft, dt)
     dx = track.element_length
     xi = 2 * np.pi * np.fft.fftfreq(n_fx, dx)
-    fmax = min(p.fmax, lines[-1])
+    fmax = min(fmax or p.fmax or lines[-1], lines[-1])
     step = p.coupling_freq_step
     freqs = np.arange(step, fmax + step, step)
     freqs = freqs[freqs <= fmax + 1e-9]

@@ -1,11 +1,24 @@
 """Receiver levels: one-third-octave free-field and floor levels, the FTA level and GB 10070 VLz.
 
-The levels :func:`metrovib.propagation.chain.propagate` writes for each receiver. The floor levels add
-the receiver's building adjustment (:func:`metrovib.ground.building_adjustment`): per band for the
-band levels; for the whole-record quantities (FTA maximum running rms, VLz) the general method's
-flat adjustment is added to the free-field value, and the detailed method's per-band adjustment is
-applied to the record itself (the floor history is the free-field history through zero-phase gains
-``10^(C_build(f)/20)``, each FFT line taking its band's value; the VLz from the adjusted bands).
+The levels :func:`metrovib.propagation.chain.propagate` writes for each receiver, over the bands of
+the case's ``[assessment]`` (:class:`metrovib.case.params.AssessmentParams`):
+
+- **band levels** over every band the record carries from the lowest band of the vibration and
+  noise ranges to the highest (4-250 Hz by default), each the rms over the record of the record
+  continued evenly (:func:`metrovib.assess.even_extension`: no leakage of the quasi-static
+  passage, the jump between the record's ends, into the bands);
+- **overall levels compared with criteria** (the FTA level, ``floor_vdb_max``) over the vibration
+  bands only (4-80 Hz by default): the FTA level is the maximum 1 s running rms of the record
+  band-limited to the lower edge of the lowest and the upper edge of the highest band
+  (:func:`metrovib.assess.band_limited`: the FFT lines of the evenly continued record outside them
+  set to zero); GB 10070 VLz keeps GB 10071's 1-80 Hz.
+
+The floor levels add the receiver's building adjustment (:func:`metrovib.ground.building_adjustment`):
+per band for the band levels; for the whole-record quantities (FTA maximum running rms, VLz) the
+general method's flat adjustment is added to the free-field value, and the detailed method's
+per-band adjustment is applied to the record itself (the floor history is the band-limited
+free-field history through zero-phase gains ``10^(C_build(f)/20)``, each FFT line taking its band's
+value; the VLz from the adjusted bands).
 """
 
 from __future__ import annotations
@@ -14,14 +27,23 @@ import dataclasses
 
 import numpy as np
 
+from ..case.params import AssessmentParams
 from ..errors import CaseError
 from ..ground.buildings import SOURCES, building_adjustment
 from .ground_keys import GroundSpec
 
-__all__ = ["BAND_RANGE", "level_bands", "receiver_levels", "receiver_vlz", "building_sources"]
+__all__ = ["BAND_RANGE", "GIBBS_LINES", "level_bands", "vibration_range", "resolved_fmax", "receiver_levels",
+           "receiver_vlz", "building_sources"]
 
-#: one-third-octave bands of the receiver levels (nominal centres 4-100 Hz)
-BAND_RANGE = (4.0, 100.0)
+#: default range of the receiver band levels: the lowest and the highest band of the default
+#: ``[assessment]`` vibration and noise ranges (nominal centres 4-250 Hz)
+BAND_RANGE = (4.0, 250.0)
+
+#: FFT lines of the record (of spacing 1 / T) between the top band's upper edge and fmax [-]
+#: (the cut at fmax rings; :mod:`metrovib.propagation.resolution_checks`)
+GIBBS_LINES = 10.0
+
+_EDGE = 10 ** 0.05
 
 
 def _adjuster(receiver):
@@ -52,17 +74,46 @@ def building_sources(ground: GroundSpec) -> str:
     return " | ".join(f"{m}: {SOURCES[m]}" for m in used)
 
 
-def _through_building(x, dt, total):
-    """History ``x`` (n_time,) through zero-phase band gains 10^(total(f)/20) (circular, as the FTA level)."""
-    spec = np.fft.rfft(x)
-    f = np.fft.rfftfreq(x.size, dt)
-    f[0] = f[1] if f.size > 1 else 1.0
-    return np.fft.irfft(spec * 10 ** (total(f) / 20), x.size)
+def _through_building(v, dt, total, edges):
+    """History ``v`` (n_time,) band-limited to ``edges`` [Hz] through zero-phase band gains
+    10^(total(f)/20), the record continued evenly (as the FTA level)."""
+    from ..assess import even_extension
+
+    y = even_extension(v)
+    f = np.fft.rfftfreq(y.size, dt)
+    keep = (f >= edges[0]) & (f <= edges[1])
+    gain = np.zeros(f.size)
+    gain[keep] = 10 ** (total(f[keep]) / 20)
+    return np.fft.irfft(np.fft.rfft(y) * gain, y.size)[: v.size]
 
 
-def level_bands(n_time, dt, fmax):
-    """One-third-octave bands a record can carry: nominal 4-100 Hz, at most ``fmax``, and at least
-    one bandwidth per record length (``f_c >= 4.4 / T``). Returns (nominal, exact) [Hz].
+def resolved_fmax(fmax, assessment: AssessmentParams | None, n_time, dt) -> float:
+    """The highest frequency propagated [Hz]: ``fmax`` as given, or by default the upper edge of the
+    highest assessment band (vibration and noise: 281.8 Hz for the 250 Hz band) plus the margin
+    ``GIBBS_LINES / T`` that ``metrovib check`` asks for, at most the Nyquist frequency.
+
+    Parameters
+    ----------
+    fmax : float or None
+        ``propagation.fmax`` [Hz] (None: the default).
+    assessment : AssessmentParams or None
+        The case's ``[assessment]`` (None: the default ranges).
+    n_time : int
+        Samples of the record [-].
+    dt : float
+        Time step of the record [s].
+    """
+    if fmax is not None:
+        return float(fmax)
+    top = (assessment or AssessmentParams()).top_edge
+    return float(min(top + GIBBS_LINES / (max(n_time - 1, 1) * dt), 0.5 / dt))
+
+
+def level_bands(n_time, dt, fmax, assessment: AssessmentParams | None = None):
+    """One-third-octave bands a record can carry: from the lowest to the highest band of the
+    assessment's vibration and noise ranges (default 4-250 Hz), those whose upper edge is at most
+    ``fmax`` and the Nyquist frequency, and with at least one bandwidth per record length
+    (``f_c >= 4.4 / T``). Returns (nominal, exact) [Hz].
 
     Parameters
     ----------
@@ -73,25 +124,66 @@ def level_bands(n_time, dt, fmax):
         bounds the bands.
     fmax : float
         Highest frequency of the propagation [Hz].
+    assessment : AssessmentParams, optional
+        The case's ``[assessment]`` (default ranges without one).
     """
     from ..assess import third_octave_centres
 
+    a = assessment or AssessmentParams()
     T = n_time * dt
-    lo = max(BAND_RANGE[0], 4.4 / T)
-    hi = min(BAND_RANGE[1], fmax / 10 ** 0.05, 0.5 / dt / 10 ** 0.05)
-    if hi < lo * 10 ** 0.05:
-        raise CaseError(f"run: the record of {T:.3g} s is too short for one-third-octave receiver levels up "
-                        f"to {hi:.3g} Hz (needs >= {4.4 / hi:.3g} s)", key="run.x_end")
-    nominal, exact = third_octave_centres(lo * 10 ** 0.05, hi)
-    ok = (exact >= lo * 0.999) & (exact <= hi * 1.001)
+    f_lo = min(a.vibration_bands[0], a.noise_bands[0])
+    f_hi = max(a.vibration_bands[1], a.noise_bands[1])
+    nominal, exact = third_octave_centres(f_lo, f_hi)
+    top = min(fmax, 0.5 / dt)
+    ok = (exact >= 4.4 / T * 0.999) & (exact * _EDGE <= top * 1.001)
+    if not np.any(ok):
+        raise CaseError(f"run: the record of {T:.3g} s (up to {top:.4g} Hz) carries none of the one-third-octave "
+                        f"bands {f_lo:g}-{f_hi:g} Hz of the receiver levels (needs >= {4.4 / exact[-1]:.3g} s "
+                        f"and the {nominal[0]:g} Hz band's upper edge {exact[0] * _EDGE:.4g} Hz)", key="run.x_end")
     return nominal[ok], exact[ok]
+
+
+def vibration_range(exact, assessment: AssessmentParams | None = None, *, fmax=None):
+    """The bands of the overall vibration levels: ``[assessment] vibration_bands`` among the bands the
+    record carries (:func:`level_bands`). Returns (mask over the bands, (lower, upper) edge [Hz]).
+
+    Parameters
+    ----------
+    exact : ndarray
+        Exact centres of the receiver bands [Hz].
+    assessment : AssessmentParams, optional
+        The case's ``[assessment]``.
+    fmax : float, optional
+        Highest frequency propagated [Hz], for the message when it cuts the range.
+
+    Raises
+    ------
+    CaseError
+        When the highest vibration band is not carried (``propagation.fmax`` or the output's
+        sampling rate cuts it) or no vibration band is.
+    """
+    a = assessment or AssessmentParams()
+    lo, hi = (round(10 * np.log10(f)) for f in a.vibration_bands)
+    k = np.round(10 * np.log10(np.asarray(exact, dtype=float))).astype(int)
+    mask = (k >= lo) & (k <= hi)
+    if not np.any(mask) or k[mask].max() < hi:
+        upper = 10 ** (hi / 10) * _EDGE
+        why = (f"propagation.fmax = {fmax:g} Hz" if fmax is not None and fmax < upper else
+               "the record's sampling rate or length")
+        raise CaseError(f"propagation.fmax: {why} cuts assessment.vibration_bands = {a.vibration_bands} (upper "
+                        f"edge {upper:.4g} Hz): the overall levels need every band of the range; raise fmax to at "
+                        f"least {upper:.4g} Hz plus the 10 / T margin of metrovib check (or leave it out: the "
+                        f"default covers the assessment's bands), or narrow the range", key="propagation.fmax")
+    e = np.asarray(exact, dtype=float)[mask]
+    return mask, (float(e[0] / _EDGE), float(e[-1] * _EDGE))
 
 
 def receiver_vlz(acceleration, dt, adjustment, ground: GroundSpec | None = None):
     """GB 10070/10071 Z vibration level VLz [dB re 1e-6 m/s^2] of each receiver's whole record.
 
-    :func:`metrovib.assess.metrics.record_vlz` (ISO 2631-1:1985 Z weights over 1-80 Hz; records
-    shorter than 4.33 s zero-padded and rescaled to their duration). The floor value: for the
+    :func:`metrovib.assess.metrics.record_vlz` (ISO 2631-1:1985 Z weights over GB 10071's 1-80 Hz,
+    whatever the ``[assessment]`` vibration bands; the record continued evenly, no leakage of its
+    ends; records shorter than 4.33 s continued further and rescaled to their duration). The floor value: for the
     general method (and without ``ground``) the free-field VLz plus the receiver's flat building
     adjustment (its first band); for the detailed method the VLz of the 1-80 Hz bands of the
     record, each raised by its band's adjustment (below 5 Hz the 5 Hz value). Both approximate
@@ -118,7 +210,7 @@ def receiver_vlz(acceleration, dt, adjustment, ground: GroundSpec | None = None)
     vlz = np.full(a.shape[1], np.nan)
     for i in range(a.shape[1]):
         try:
-            vlz[i] = record_vlz(a[:, i] - a[:, i].mean(), 1.0 / dt)
+            vlz[i] = record_vlz(a[:, i], 1.0 / dt)
         except ValueError:
             pass
     adj = np.asarray(adjustment, dtype=float)
@@ -126,23 +218,25 @@ def receiver_vlz(acceleration, dt, adjustment, ground: GroundSpec | None = None)
     receivers = ground.receivers if ground is not None else ()
     for i, r in enumerate(receivers):
         if _detailed(r) and np.isfinite(vlz[i]):
-            res = record_band_levels(a[:, i] - a[:, i].mean(), 1.0 / dt)
+            res = record_band_levels(a[:, i], 1.0 / dt)
             gain = 10 ** (_adjuster(r)(res.centres_exact) / 20)
             floor[i] = vlz_from_bands(dataclasses.replace(res, rms=res.rms * gain))
     return {"receiver_vlz_db": vlz, "floor_vlz_db": floor}
 
 
-def receiver_levels(velocity, dt, ground: GroundSpec, bands):
-    """Free-field and floor one-third-octave levels of receiver velocity histories.
+def receiver_levels(velocity, dt, ground: GroundSpec, bands, vibration=None):
+    """Free-field and floor one-third-octave levels and overall levels of receiver velocity histories.
 
-    Band rms over the record (the passage), via :func:`metrovib.assess.third_octave_levels`, and
-    the FTA level (maximum 1 s running rms, :func:`metrovib.assess.fta_velocity_level`; half the
-    record for records shorter than 2 s);
-    VdB re 1 micro-inch/s (:func:`metrovib.assess.velocity_level_db`) and dB re 1e-8 m/s; the floor
-    level adds the FTA building adjustment (:func:`metrovib.ground.building_adjustment`) of the
-    receiver's ``building`` and ``building_method`` (0 dB without one) to each band; the floor FTA
-    level adds the flat adjustment (general) or is the FTA level of the history through the
-    per-band adjustments (detailed; module docstring).
+    Band rms over the record (the passage) of the record continued evenly, via
+    :func:`metrovib.assess.third_octave_levels` (``extension="even"``); the FTA level, maximum 1 s
+    running rms (half the record for records shorter than 2 s) of the record band-limited to the
+    vibration bands (:func:`metrovib.assess.band_limited`); ``floor_vdb_max`` the highest floor band
+    of the vibration bands. VdB re 1 micro-inch/s (:func:`metrovib.assess.velocity_level_db`) and dB
+    re 1e-8 m/s; the floor level adds the FTA building adjustment
+    (:func:`metrovib.ground.building_adjustment`) of the receiver's ``building`` and
+    ``building_method`` (0 dB without one) to each band; the floor FTA level adds the flat
+    adjustment (general) or is the FTA level of the band-limited history through the per-band
+    adjustments (detailed; module docstring).
 
     Parameters
     ----------
@@ -154,18 +248,22 @@ def receiver_levels(velocity, dt, ground: GroundSpec, bands):
         Ground case; its receivers give the buildings for the floor levels.
     bands : array_like, shape (n_band,)
         Exact one-third-octave centre frequencies [Hz] (as from :func:`level_bands`).
+    vibration : (mask, (lower, upper)), optional
+        The vibration bands among ``bands`` and their outer edges [Hz] (:func:`vibration_range`;
+        default: the default ``[assessment]``).
 
     Returns
     -------
     dict of name -> ndarray (see :data:`RECEIVER_VARIABLES`)
     """
-    from ..assess import third_octave_levels, velocity_level_db
+    from ..assess import band_limited, running_rms, third_octave_levels, velocity_level_db
 
     v = np.asarray(velocity, dtype=float)
     fs = 1.0 / dt
     bands = np.asarray(bands, dtype=float)
+    mask, edges = vibration if vibration is not None else vibration_range(bands)
     lo, hi = float(bands[0]), float(bands[-1])
-    rms = np.array([third_octave_levels(v[:, i] - v[:, i].mean(), fs, lo, hi, ref=1e-8).rms
+    rms = np.array([third_octave_levels(v[:, i], fs, lo, hi, ref=1e-8, extension="even").rms
                     for i in range(v.shape[1])]).T                                    # (n_band, R)
     adj = np.zeros_like(rms)
     for i, r in enumerate(ground.receivers):
@@ -174,17 +272,20 @@ def receiver_levels(velocity, dt, ground: GroundSpec, bands):
     with np.errstate(divide="ignore"):
         vdb = velocity_level_db(rms)
         si = 20 * np.log10(rms / 1e-8)
-    from ..assess import fta_velocity_level
-
     window = min(1.0, 0.5 * v.shape[0] * dt)
-    fta = np.array([fta_velocity_level(v=v[:, i], fs=fs, window=window) for i in range(v.shape[1])])
-    floor_fta = fta + adj[0]
+
+    def fta(x):
+        return float(velocity_level_db(running_rms(x, fs, window)[1].max()))
+
+    vb = band_limited(v, fs, *edges)
+    free = np.array([fta(vb[:, i]) for i in range(v.shape[1])])
+    floor_fta = free + adj[0]
     for i, r in enumerate(ground.receivers):
         if _detailed(r):
-            floor_fta[i] = fta_velocity_level(v=_through_building(v[:, i], dt, _adjuster(r)), fs=fs, window=window)
-    return {"receiver_fta_vdb": fta, "floor_fta_vdb": floor_fta,
+            floor_fta[i] = fta(_through_building(v[:, i], dt, _adjuster(r), edges))
+    return {"receiver_fta_vdb": free, "floor_fta_vdb": floor_fta,
             "receiver_velocity_level": si, "receiver_vdb": vdb, "building_adjustment": adj,
             "floor_vdb": vdb + adj, "floor_velocity_level": si + adj,
-            "floor_vdb_max": np.max(vdb + adj, axis=0),
+            "floor_vdb_max": np.max((vdb + adj)[mask], axis=0),
             "receiver_building_method": np.array([r.building_method if r.building is not None else ""
                                                   for r in ground.receivers], dtype=str)}

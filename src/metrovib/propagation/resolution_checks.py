@@ -26,14 +26,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from .receiver_metrics import GIBBS_LINES, level_bands, resolved_fmax
+
 __all__ = ["GIBBS_LINES", "propagation_warnings"]
 
-#: FFT lines of the record (of spacing 1 / T) between the top band's upper edge and fmax [-]
-GIBBS_LINES = 10.0
 
-
-def propagation_warnings(ground, record_s, dt) -> list[str]:
+def propagation_warnings(ground, record_s, dt, assessment=None) -> list[str]:
     """Warnings about ``[propagation]`` fmax and freq_step for a record (empty when fine).
+
+    (An fmax that cuts a band of the ``[assessment]`` vibration range is an error of the case
+    itself: :func:`metrovib.propagation.receiver_metrics.vibration_range`.)
 
     Parameters
     ----------
@@ -44,25 +46,30 @@ def propagation_warnings(ground, record_s, dt) -> list[str]:
         Duration of the receiver record [s] (the run's duration).
     dt : float
         Time step of the record [s] (``run.dt`` x ``output.every``).
+    assessment : AssessmentParams, optional
+        The case's ``[assessment]`` (band ranges; default ranges without one).
     """
-    from .receiver_metrics import level_bands
-
     p = ground.propagation
     out = []
     n_time = int(round(record_s / dt)) + 1
+    fmax = resolved_fmax(p.fmax, assessment, n_time, dt)
     try:
-        nominal, exact = level_bands(n_time, dt, p.fmax)
+        nominal, exact = level_bands(n_time, dt, fmax, assessment)
     except Exception:                     # a record too short for any band: the run reports that itself
         nominal, exact = np.zeros(0), np.zeros(0)
     if exact.size:
         upper = float(exact[-1]) * 10 ** 0.05
         need = upper + GIBBS_LINES / record_s
-        if p.fmax < need:
-            out.append(f"propagation.fmax = {p.fmax:g} Hz is within {(p.fmax - upper) * record_s:.1f} lines "
+        if fmax < need * (1 - 1e-9) and fmax < 0.5 / dt:
+            out.append(f"propagation.fmax = {fmax:g} Hz is within {(fmax - upper) * record_s:.1f} lines "
                        f"(of 1/T = {1 / record_s:.3g} Hz for the {record_s:.3g} s record) of the upper edge "
                        f"{upper:.4g} Hz of the {nominal[-1]:g} Hz band: the cut at fmax rings at fmax and the "
                        f"ringing leaks into the top bands (a weak band can read it, +13 dB seen); use "
                        f"propagation.fmax >= {need:.4g} Hz (or a longer record)")
+    if p.fmax is not None and assessment is not None and p.fmax < assessment.edges("noise")[1]:
+        out.append(f"propagation.fmax = {p.fmax:g} Hz is below the upper edge {assessment.edges('noise')[1]:.4g} "
+                   f"Hz of the {assessment.noise_bands[1]:g} Hz band of assessment.noise_bands: the receiver "
+                   f"band levels stop below it (ground-borne noise will need them; the default fmax covers them)")
     layers = getattr(ground.soil, "layers", None) or [ground.soil]
     cs = min(float(lay.cs) for lay in layers)
     pts = ground.points

@@ -16,11 +16,11 @@ parameter sets (``preset = "..."``) are :mod:`metrovib.case.presets`.
 from .contact import ContactLaw, build_contact
 from .full_car import (FullCarParams, TrainCarParams, TrainParams, build_full_car, build_train,
                        fixed_wheel_frequencies, full_car_closed_form_frequencies, quarter_car_values,
-                       required_track_length)
+                       required_track_length, train_length)
 from .quarter_car import VehicleSystem, build_moving_force, build_quarter_car, build_vehicle, chain_matrix
 from .vehicle_params import HertzParams, LinearParams, MovingForceParams, QuarterCarParams
 
 __all__ = ["VehicleSystem", "build_vehicle", "build_quarter_car", "build_moving_force", "chain_matrix",
            "FullCarParams", "TrainCarParams", "TrainParams", "build_full_car", "build_train", "quarter_car_values",
-           "fixed_wheel_frequencies", "full_car_closed_form_frequencies", "required_track_length",
+           "fixed_wheel_frequencies", "full_car_closed_form_frequencies", "required_track_length", "train_length",
            "ContactLaw", "build_contact", "QuarterCarParams", "MovingForceParams", "HertzParams", "LinearParams"]

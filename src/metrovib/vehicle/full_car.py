@@ -47,7 +47,7 @@ from .quarter_car import VehicleSystem, build_quarter_car
 from .vehicle_params import QuarterCarParams
 
 __all__ = ["FullCarParams", "TrainCarParams", "TrainParams", "build_full_car", "build_train",
-           "quarter_car_values", "fixed_wheel_frequencies", "full_car_closed_form_frequencies",
+           "quarter_car_values", "fixed_wheel_frequencies", "full_car_closed_form_frequencies", "train_length",
            "required_track_length"]
 
 FULL_CAR_DOFS = ("body_bounce", "body_pitch", "bogie0_bounce", "bogie0_pitch", "bogie1_bounce",
@@ -284,3 +284,25 @@ def required_track_length(vehicle, run_range: float, lead_in: float = 0.0, lead_
     system = vehicle if isinstance(vehicle, VehicleSystem) else VEHICLES.build(vehicle)
     span = float(np.max(system.wheel_offsets)) if system.n_wheels else 0.0
     return lead_in + span + run_range + lead_out
+
+
+def train_length(vehicle) -> tuple[float, str]:
+    """The length of the train [m] and how it was found: the line its axle loads occupy (FTA force density).
+
+    A ``train`` whose cars give their ``length`` over couplers: the sum of the car lengths. Any
+    other vehicle (a full car, whose parameters give no overhangs; a user model): the span from the
+    first to the last wheel. A single wheel (quarter car, moving force): 1 m, so that a force
+    density of one point source reads its force per root metre.
+
+    Parameters
+    ----------
+    vehicle : parameter object or VehicleSystem
+        The case's ``[vehicle]`` (wheel offsets [m]).
+    """
+    if isinstance(vehicle, TrainParams):
+        return float(sum(e.count * e.length for e in vehicle.cars)), "train length over couplers (vehicle.cars)"
+    system = vehicle if isinstance(vehicle, VehicleSystem) else VEHICLES.build(vehicle)
+    span = float(np.max(system.wheel_offsets)) if system.n_wheels else 0.0
+    if span > 0:
+        return span, "first-to-last wheel span (the vehicle gives no overhangs)"
+    return 1.0, "one wheel: 1 m"
