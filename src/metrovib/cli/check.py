@@ -64,11 +64,14 @@ def check(case_file: Path = typer.Argument(..., help="case file (TOML)"),
     _source_warnings(case, model)
     _track_checks(case, model, console)
     if case.ground is not None:
-        _ground_checks(case.ground)
+        from ..propagation.receiver_metrics import resolved_fmax
         from ..propagation.resolution_checks import propagation_warnings
 
         record = model.n_steps * model.dt
-        for w in propagation_warnings(case.ground, record, model.dt * case.output.every):
+        dt_out = model.dt * case.output.every
+        _ground_checks(case.ground, resolved_fmax(case.ground.propagation.fmax, case.assessment,
+                                                  model.n_steps // case.output.every + 1, dt_out))
+        for w in propagation_warnings(case.ground, record, dt_out, case.assessment):
             console.print(f"[bold yellow]warning:[/] {w}", highlight=False)
     if dt_study:
         for name, value in (("--tol", tol), ("--window", window)):
@@ -90,13 +93,12 @@ def _source_warnings(case, model) -> None:
             console.print(f"[bold yellow]warning:[/] {key}: {w}", highlight=False)
 
 
-def _ground_checks(ground) -> None:
-    """Wave speeds and wavelengths of the soil (and the Rayleigh dispersion of a layered one)."""
+def _ground_checks(ground, fmax) -> None:
+    """Wave speeds and wavelengths of the soil at ``fmax`` [Hz] (and the Rayleigh dispersion of a layered one)."""
     import numpy as np
 
     from ..halfspace import rayleigh_dispersion, rayleigh_speed
 
-    fmax = ground.propagation.fmax
     soil = ground.soil
     layers = getattr(soil, "layers", None) or [soil]
     tab = Table(title=f"soil: wave speeds and wavelengths at fmax = {fmax:g} Hz")

@@ -150,13 +150,26 @@ def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of
                                                                          format="NETCDF4")) or output])
     tab = Table(title=f"metrovib propagate: {ds.attrs.get('name', '')}", header_style="bold")
     tab.add_column("receiver")
-    for c in ("x, y, z [m]", "building", "max band floor level"):
+    band = _band_words(out.attrs)
+    for c in ("x, y, z [m]", "building", f"FTA level free field{band}", f"FTA level floor{band}",
+              "max vibration band floor level"):
         tab.add_column(c, justify="right")
     for i, r in enumerate(ground.receivers):
         tab.add_row(r.name, f"{r.x:g}, {r.y:g}, {r.z:g}", r.building or "-",
+                    f"{float(out['receiver_fta_vdb'][i]):.1f} VdB", f"{float(out['floor_fta_vdb'][i]):.1f} VdB",
                     f"{float(out['floor_vdb_max'][i]):.1f} VdB")
     console.print(tab)
-    console.print(f"coupling {ground.propagation.coupling}; {time.perf_counter() - t0:.1f} s; wrote {output}")
+    console.print(f"FTA levels: maximum 1 s running rms, {out.attrs.get('propagation_vibration_bands', '')}; "
+                  f"coupling {ground.propagation.coupling}; fmax {out.attrs.get('propagation_fmax', 0):.4g} Hz; "
+                  f"{time.perf_counter() - t0:.1f} s; wrote {output}", highlight=False)
+
+
+def _band_words(attrs) -> str:
+    """`` (4-80 Hz)``: the band range of the overall levels of a result's attributes ('' if none)."""
+    from ..assess.record_levels import range_label
+
+    lo, hi = attrs.get("propagation_vibration_band_lower_hz"), attrs.get("propagation_vibration_band_upper_hz")
+    return "" if lo is None or hi is None else f" ({range_label(lo, hi)})"
 
 
 def _progress(quiet):
@@ -261,8 +274,9 @@ def _summary(result, wall, written):
         tab.add_row(f"{lay} @ {x:g} m: peak displacement", f"{1e3 * np.max(d):.4f} mm")
         tab.add_row(f"{lay} @ {x:g} m: peak |acceleration|", f"{np.max(np.abs(acc)):.4g} m/s²")
     if "floor_fta_vdb" in result.series:
+        band = _band_words(result.attrs)
         for i, name in enumerate(result.coords["receiver"]):
-            tab.add_row(f"receiver {name}: FTA level free field / floor",
+            tab.add_row(f"receiver {name}: FTA level free field / floor{band}",
                         f"{result['receiver_fta_vdb'][i]:.1f} / {result['floor_fta_vdb'][i]:.1f} VdB")
     tab.add_row("wall time (all)", f"{wall:.2f} s")
     tab.add_row("wall time (simulate)", f"{c['wall_time_s']:.2f} s")

@@ -133,8 +133,8 @@ def fig_path(plt, ds, i):
     floor = ds["floor_vdb"].values[:, i]
     method = _methods(ds)[i]
     fig, axes = plt.subplots(4, 1, figsize=(7.0, 7.2), sharex=True, constrained_layout=True)
-    rows = ((LF, "force density L_F\n[dB re 1 N/m^0.5]"), (TM, "transfer mobility\nTM = L_v − L_F\n"
-                                                             "[dB re 1 (m/s)/(N/m^0.5)]"),
+    rows = ((LF, "force density L_F\n[dB re 1 N/m^0.5]\n(per train length)"),
+            (TM, "transfer mobility\nTM = L_v − L_F\n[dB re 1 (m/s)/(N/m^0.5)]"),
             (adj, "building adjustment\nper band [dB]"), (floor, "floor level\n[VdB re 1 µin/s]"))
     for ax, (y, label) in zip(axes, rows):
         ax.plot(x, y, marker="o", ms=3, lw=1.0, label=f"C_build ({method})" if y is adj and method else None)
@@ -171,8 +171,9 @@ def _table(ds) -> str:
     bands = ds["band"].values
     show = [b for b in (31.5, 40.0, 50.0) if b in bands]
     methods = _methods(ds)
-    head = (["receiver", "x, y, z [m]", "building", "adjustment", "FTA level free field [VdB]",
-             "FTA level floor [VdB]"]
+    rng = _band_range(ds)
+    head = (["receiver", "x, y, z [m]", "building", "adjustment", f"FTA level free field{rng} [VdB]",
+             f"FTA level floor{rng} [VdB]"]
             + [f"floor {b:g} Hz [VdB]" for b in show] + ["FTA criteria met (frequent events)"]
             + (["floor VLz [dB]", "GB 10070 zones met (day / night)"] if "floor_vlz_db" in ds else []))
     rows = []
@@ -187,6 +188,14 @@ def _table(ds) -> str:
     th = "".join(f"<th>{html.escape(h)}</th>" for h in head)
     tb = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
     return f"<table><thead><tr>{th}</tr></thead><tbody>{tb}</tbody></table>" + _sources(ds, methods)
+
+
+def _band_range(ds) -> str:
+    """`` (4–80 Hz)``: the bands of the overall levels (result attributes), '' for older files."""
+    from ..assess.record_levels import range_label
+
+    lo, hi = (ds.attrs.get(f"propagation_vibration_band_{k}_hz") for k in ("lower", "upper"))
+    return "" if lo is None or hi is None else f" ({range_label(lo, hi, '–')})"
 
 
 def _sources(ds, methods) -> str:
@@ -246,10 +255,18 @@ def _method(ds) -> str:
             "pipe-in-pipe transfer functions (tunnel in a full space, metrovib.ground)")
     txt = (f"<p>Source: {how}, times track_factor = {a.get('propagation_track_factor', '?')} for both rails. "
            f"Path: {path}, summed over the "
-           "force at every track node and transformed back to time. Levels: one-third-octave rms over the "
-           "record; the FTA level is the maximum 1 s running rms. The transfer mobility in the path figure is "
-           "the model's own L_v − L_F for this train (coherent forces), not FTA's incoherent line-source "
-           "mobility measured by impacts.")
+           "force at every track node and transformed back to time (the force record continued before and after "
+           "the run by the train arriving and leaving at its speed, so that the run's abrupt start and end are no "
+           "transients at the receivers). Levels: one-third-octave rms over the record, the record continued "
+           "evenly (its time reverse appended) so that the quasi-static passage, the jump between the record's "
+           "ends, leaks into no band; the FTA level is the maximum 1 s running rms of the record band-limited to "
+           f"the assessment's vibration bands ({html.escape(str(a.get('propagation_vibration_bands', '4-80 Hz')))}): "
+           "the quasi-static passage of the train's weight below them enters no level compared with a criterion. "
+           "The force density L_F divides by the train length "
+           f"({float(a.get('propagation_force_density_length_m', float('nan'))):.4g} m, "
+           f"{html.escape(str(a.get('propagation_force_density_length', '')))}), as FTA defines it. The transfer "
+           "mobility in the path figure is the model's own L_v − L_F for this train (coherent forces), not FTA's "
+           "incoherent line-source mobility measured by impacts.")
     if change.size and coupling == "substructure":
         txt += (f" The substructure correction changed the force by {change.min():+.1f} to {change.max():+.1f} dB "
                 "across the bands shown.")
