@@ -176,6 +176,9 @@ def test_an_fmax_that_cuts_the_vibration_bands_is_a_case_error():
     assert exc.value.key == "propagation.fmax" and "89.13 Hz" in str(exc.value)
     ok = case.updated({"propagation.fmax": 63.0, "assessment.vibration_bands": [4.0, 50.0]})
     assert ok.ground.propagation.fmax == 63.0
+    with pytest.raises(CaseError) as exc:                     # 1e-4 s x 60: Nyquist 83 Hz < 89.1 Hz
+        case.updated({"output.every": 60})
+    assert exc.value.key == "output.every" and "output.every <= 56" in str(exc.value)
     # a GROUND.toml is checked against the run's [assessment] when it is propagated
     nominal, exact = level_bands(1000, 1e-3, 63.0)
     with pytest.raises(CaseError, match="cuts assessment.vibration_bands"):

@@ -190,24 +190,33 @@ class GroundSpec:
         return out
 
 
-def _fmax_errors(prop, raw_assessment) -> list[str]:
-    """``propagation.fmax`` against the case's ``[assessment]`` vibration bands (raw; an invalid
-    ``[assessment]`` is reported by the case itself)."""
+def _fmax_errors(prop, data) -> list[str]:
+    """``propagation.fmax`` and the output's Nyquist frequency against the case's ``[assessment]``
+    vibration bands (raw sections; invalid ones are reported by the case itself)."""
     from ..case.params import AssessmentParams
 
-    if prop is None or prop.fmax is None:
+    if prop is None:
         return []
     try:
-        a = AssessmentParams.model_validate(raw_assessment if raw_assessment is not None else {})
+        a = AssessmentParams.model_validate(data.get("assessment", {}))
     except ValidationError:
         return []
     upper = a.edges("vibration")[1]
-    if prop.fmax >= upper:
+    bands = f"the bands of assessment.vibration_bands = {a.vibration_bands} (upper edge {upper:.4g} Hz)"
+    if prop.fmax is not None and prop.fmax < upper:
+        return [f"propagation.fmax: {prop.fmax:g} Hz cuts {bands}, which the overall levels need; allowed: >= "
+                f"{upper:.4g} Hz (plus the 10 / T margin of metrovib check), or leave fmax out (the default covers "
+                f"the assessment's bands), or narrow assessment.vibration_bands"]
+    run, out = data.get("run"), data.get("output") or {}
+    try:
+        dt = float(run["dt"]) * int(out.get("every", 1))
+    except (KeyError, TypeError, ValueError, AttributeError):
         return []
-    return [f"propagation.fmax: {prop.fmax:g} Hz cuts the bands of assessment.vibration_bands = {a.vibration_bands} "
-            f"(upper edge {upper:.4g} Hz), which the overall levels need; allowed: >= {upper:.4g} Hz (plus the "
-            f"10 / T margin of metrovib check), or leave fmax out (the default covers the assessment's bands), or "
-            f"narrow assessment.vibration_bands"]
+    if dt > 0 and 0.5 / dt < upper:
+        return [f"output.every: the output's Nyquist frequency 0.5 / (run.dt x output.every) = {0.5 / dt:.4g} Hz cuts "
+                f"{bands}, which the receivers' overall levels need; allowed: output.every <= "
+                f"{max(1, int(0.5 / (upper * float(run['dt']))))}, or narrow assessment.vibration_bands"]
+    return []
 
 
 def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False) -> GroundSpec | None:
@@ -262,7 +271,7 @@ def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False)
     soil = one(LayeredSoilParams if layered else SoilParams, data["soil"], "soil") if "soil" in data else None
     prop = one(PropagationParams, data.get("propagation", {}), "propagation")
     if not need_receivers:
-        errors.extend(_fmax_errors(prop, data.get("assessment")))
+        errors.extend(_fmax_errors(prop, data))
     raw_rec = data.get("receivers", [])
     receivers = []
     if not isinstance(raw_rec, list):
