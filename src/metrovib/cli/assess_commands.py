@@ -118,7 +118,9 @@ def spectra(result_file: Path = typer.Argument(..., help="result file (.nc) writ
     probes = [probe_levels(ds, i) for i in range(ds.sizes.get("probe", 0))]
     if not probes:
         fail(f"{result_file}: the result has no probes (add [output] probes to the case)", 2)
-    _print_bands(probes, result_file.name)
+    from ..assess.record_levels import case_assessment, range_label
+
+    _print_bands(probes, result_file.name, range_label(*case_assessment(ds.attrs.get("case")).edges()))
     if output is not None:
         table = band_table(ds)
         write_outputs([lambda: atomic_write(output, lambda tmp: table.to_csv(tmp, index=False,
@@ -126,7 +128,7 @@ def spectra(result_file: Path = typer.Argument(..., help="result file (.nc) writ
         console.print(f"wrote {output}")
 
 
-def _print_bands(probes, name):
+def _print_bands(probes, name, bands=None):
     tab = Table(title=f"one-third-octave acceleration levels, {name} [dB re 1e-6 m/s²]",
                 header_style="bold")
     tab.add_column("band [Hz]", justify="right")
@@ -144,4 +146,6 @@ def _print_bands(probes, name):
     tab.add_row("VLz", *sum(([f"{p.vlz:.1f}", ""] for p in probes), []))
     tab.add_row("VLz,max", *sum(([f"{p.vlz_max:.1f}", ""] for p in probes), []))
     tab.add_row("FTA L_v [VdB]", *sum(([f"{p.fta_vdb:.1f}", ""] for p in probes), []))
+    if bands:
+        tab.add_row(f"({bands})", *([""] * 2 * len(probes)))
     console.print(tab)

@@ -349,13 +349,16 @@ def _force_table(a: Assessment):
 def _method_notes():
     return """<h2>Method and references</h2><ul>
 <li>One-third-octave bands: IEC 61260-1 base-10, exact centres 1000·10^(n/10) Hz, edges ×10^(±1/20);
-band mean squares from the periodogram of the record (FFT method), levels 20 lg(a_rms/1e-6 m/s²)
-(GB 10071-88 §2.1). Records shorter than 1/bandwidth are zero-padded and rescaled to the record.</li>
+band mean squares from the periodogram of the record continued evenly (its time reverse appended: the jump
+between the ends of a passage leaks into no band), levels 20 lg(a_rms/1e-6 m/s²) (GB 10071-88 §2.1). Records
+shorter than 1/bandwidth are continued further and rescaled to the record.</li>
 <li>VLz: 10 lg Σ 10^((L_i+W_i)/10), 1–80 Hz, ISO 2631-1:1985 Z weights (GB 10070/10071); VLz,max: maximum of
 the 1 s running RMS of the Z-weighted signal.</li>
-<li>a_w: ISO 2631-1:1997 W_k weighting (ISO 8041 filter) applied in the frequency domain, RMS over the record.</li>
-<li>FTA velocity level: L_v = 20 lg(v_rms / 1e-6 in/s), maximum 1 s running RMS, velocity from acceleration
-(frequency-domain integration, high-pass 1 Hz).</li>
+<li>a_w: ISO 2631-1:1997 W_k weighting (ISO 8041 filter) applied in the frequency domain to the record
+band-limited to the [assessment] vibration bands (default 4–80 Hz: FFT lines outside 3.55–89.1 Hz zeroed),
+RMS over the record.</li>
+<li>FTA velocity level: L_v = 20 lg(v_rms / 1e-6 in/s), maximum 1 s running RMS of the velocity band-limited
+to the same bands (frequency-domain integration of the acceleration).</li>
 <li>Receptance H = nᵀ(K − ω²M + iωC)⁻¹f from the same assembled matrices as the time integration; P2 resonance:
 pole of P/r = 1/(α_W + 1/k_H + α_R) with the Hertz stiffness linearised at the static load.</li>
 <li>Irregularity PSD: Welch in cycles/m, S(Ω) = G(n)/2π, one-sided (model notes §6).</li></ul>"""
