@@ -29,8 +29,10 @@ GROUND_FILES = {"delhi_ground_rigid.toml": ["above", "y10", "y20", "y30"]}
 CASES = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("sweep_") and p.name not in GROUND_FILES)
 SWEEPS = {"sweep_small.toml": 8, "sweep_paper.toml": 400}
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
-#: cases with [[receivers]] -> (receiver, FTA floor level [VdB] of a 1 s window of the passage)
-RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 37.78)}
+#: cases with [[receivers]] -> (receiver, FTA floor level [VdB] of a 1 s window of the passage, over the
+#: 5-40 Hz bands: was 37.78 VdB from 1 Hz up to fmax = 40 Hz, before levels were band-limited, band
+#: levels leakage-free and the force record continued steadily before and after the run)
+RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 35.84)}
 STEPS = 400
 
 
@@ -122,7 +124,8 @@ def _receiver_example(name, **changes):
     from metrovib.propagation import with_receivers
 
     short = _first_second(metrovib.load_case(EXAMPLES / name), **{
-        "propagation.fmax": 40.0, "propagation.freq_step": 1.0, "propagation.x_window": 20.0, **changes})
+        "propagation.fmax": 56.0, "propagation.freq_step": 1.0, "propagation.x_window": 20.0,
+        "assessment.vibration_bands": [4.0, 40.0], **changes})
     res = with_receivers(metrovib.simulate(short), short.ground)
     receiver, expected = RECEIVER_CASES[name]
     i = res.coords["receiver"].index(receiver)
@@ -135,7 +138,7 @@ def _receiver_example(name, **changes):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
 def test_receiver_example_runs_to_the_building(name):
-    # the first 1 s of the run, up to 40 Hz, every receiver, the example's 321 m track
+    # the first 1 s of the run, levels over the 4-40 Hz bands (fmax 56 Hz, 10 lines above 44.7 Hz), every receiver, the example's 321 m track
     res = _receiver_example(name)
     assert res["receiver_velocity"].shape[1] == len(metrovib.load_case(EXAMPLES / name).ground.receivers)
 
@@ -143,7 +146,7 @@ def test_receiver_example_runs_to_the_building(name):
 @pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
 def test_receiver_example_runs_to_the_building_on_a_shorter_track(name):
     """As test_receiver_example_runs_to_the_building (slow) for the pinned receiver alone, on a
-    201 m track: the same FTA floor level (37.78 VdB at y10, within 0.01 dB)."""
+    201 m track: the same FTA floor level (35.84 VdB at y10 over 5-40 Hz, within 0.01 dB)."""
     receiver, _ = RECEIVER_CASES[name]
     res = _receiver_example(name, track_length=201.0, receivers=[receiver])
     assert res.coords["receiver"] == [receiver]

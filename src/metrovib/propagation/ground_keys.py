@@ -67,7 +67,10 @@ class PropagationParams(Params):
     track_factor: Positive = Field(
         2.0, description="force on the tunnel per force of the modelled track (2: half-track model, both "
                          "rails in phase) [-]")
-    fmax: Positive = Field(100.0, description="highest frequency propagated [Hz]; lines above are zero")
+    fmax: Positive | None = Field(
+        None, description="highest frequency propagated [Hz]; lines above are zero. Default: the upper edge of "
+                          "the highest [assessment] band (noise_bands: 281.8 Hz for 250 Hz) plus 10 / T, at most the "
+                          "Nyquist frequency; a value below the upper edge of the highest vibration band is an error")
     freq_step: Positive = Field(
         0.5, description="frequency step of the transfer functions and of the coupling correction, "
                          "interpolated onto the FFT lines [Hz]")
@@ -187,6 +190,35 @@ class GroundSpec:
         return out
 
 
+def _fmax_errors(prop, data) -> list[str]:
+    """``propagation.fmax`` and the output's Nyquist frequency against the case's ``[assessment]``
+    vibration bands (raw sections; invalid ones are reported by the case itself)."""
+    from ..case.params import AssessmentParams
+
+    if prop is None:
+        return []
+    try:
+        a = AssessmentParams.model_validate(data.get("assessment", {}))
+    except ValidationError:
+        return []
+    upper = a.edges("vibration")[1]
+    bands = f"the bands of assessment.vibration_bands = {a.vibration_bands} (upper edge {upper:.4g} Hz)"
+    if prop.fmax is not None and prop.fmax < upper:
+        return [f"propagation.fmax: {prop.fmax:g} Hz cuts {bands}, which the overall levels need; allowed: >= "
+                f"{upper:.4g} Hz (plus the 10 / T margin of metrovib check), or leave fmax out (the default covers "
+                f"the assessment's bands), or narrow assessment.vibration_bands"]
+    run, out = data.get("run"), data.get("output") or {}
+    try:
+        dt = float(run["dt"]) * int(out.get("every", 1))
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return []
+    if dt > 0 and 0.5 / dt < upper:
+        return [f"output.every: the output's Nyquist frequency 0.5 / (run.dt x output.every) = {0.5 / dt:.4g} Hz cuts "
+                f"{bands}, which the receivers' overall levels need; allowed: output.every <= "
+                f"{max(1, int(0.5 / (upper * float(run['dt']))))}, or narrow assessment.vibration_bands"]
+    return []
+
+
 def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False) -> GroundSpec | None:
     """Validate the propagation sections of ``data`` (problems appended to ``errors``).
 
@@ -203,7 +235,9 @@ def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False)
         ``format_errors(exc, schema, prefix)`` turns a pydantic error into the case's messages
         (:func:`metrovib.case.config._format_errors`).
     need_receivers : bool
-        Whether at least one ``[[receivers]]`` entry is required [-].
+        Whether at least one ``[[receivers]]`` entry is required [-] (a GROUND.toml: then
+        ``propagation.fmax`` is checked against the run's ``[assessment]`` when it is propagated,
+        otherwise against the case's here).
 
     Returns
     -------
@@ -236,6 +270,8 @@ def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False)
     layered = isinstance(data.get("soil"), dict) and data["soil"].get("model") == "half_space"
     soil = one(LayeredSoilParams if layered else SoilParams, data["soil"], "soil") if "soil" in data else None
     prop = one(PropagationParams, data.get("propagation", {}), "propagation")
+    if not need_receivers:
+        errors.extend(_fmax_errors(prop, data))
     raw_rec = data.get("receivers", [])
     receivers = []
     if not isinstance(raw_rec, list):
