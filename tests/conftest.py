@@ -1,6 +1,9 @@
 """Fixtures shared by the test modules: what several tests compute alike is computed once per session.
 
-- ``transfer_cache``: one transfer-function cache folder for the whole session. ``METROVIB_CACHE``
+The suite runs on one worker process per core, at most 4 (pytest-xdist, ``-n auto`` in ``pyproject.toml``;
+``-n 0`` runs it in one process); a session fixture is computed once per worker.
+
+- ``transfer_cache``: one transfer-function cache folder for the whole session (shared by the workers). ``METROVIB_CACHE``
   points there from the start (autouse), so a command that falls back on the default cache
   (``metrovib run``/``propagate`` without ``--cache``, sweeps and reports with receivers) neither
   reads nor writes the user's ``~/.cache/metrovib/ground``, and starts cold in every session.
@@ -38,9 +41,18 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 @pytest.fixture(scope="session", autouse=True)
-def transfer_cache(tmp_path_factory):
-    """The session's transfer-function cache folder (also ``$METROVIB_CACHE``)."""
-    path = tmp_path_factory.mktemp("transfer-cache")
+def transfer_cache(tmp_path_factory, worker_id):
+    """The session's transfer-function cache folder (also ``$METROVIB_CACHE``), one for all workers.
+
+    Under pytest-xdist every worker has its own base folder inside the run's; the cache sits in the
+    run's folder, so a table one worker computed is read by the other (the cache writes each entry
+    to a temporary file and renames it: a reader never sees a partial entry).
+    """
+    if worker_id == "master":
+        path = tmp_path_factory.mktemp("transfer-cache")
+    else:
+        path = tmp_path_factory.getbasetemp().parent / "transfer-cache"
+        path.mkdir(exist_ok=True)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("METROVIB_CACHE", str(path))
         yield path

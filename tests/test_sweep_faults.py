@@ -158,4 +158,6 @@ def test_a_sweep_folder_that_cannot_be_created_exits_2(site, tmp_path):
     res = CliRunner().invoke(sweep_app, ["sweep", str(sweep_file(site)), "-o", str(tmp_path / "file" / "out"),
                                          "-w", "1", "-q"])
     assert res.exit_code == 2
-    assert f"cannot write {tmp_path / 'file' / 'out'}: Not a directory" in " ".join(res.output.split())
+    # the console wraps a long path wherever it likes (also before the colon): compare without whitespace
+    expected = f"cannot write {tmp_path / 'file' / 'out'}: Not a directory"
+    assert "".join(expected.split()) in "".join(res.output.split())
