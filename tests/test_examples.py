@@ -204,7 +204,8 @@ def _floor_level_reduction_of_the_fst(**changes):
     level = {}
     for name in ("delhi_receivers.toml", "delhi_receivers_fst.toml"):
         short = _first_second(metrovib.load_case(EXAMPLES / name), **{
-            "propagation.fmax": 56.0, "propagation.freq_step": 2.0, "propagation.x_window": 20.0, **changes})
+            "propagation.fmax": 56.0, "propagation.freq_step": 2.0, "propagation.x_window": 20.0,
+            "assessment.vibration_bands": [4.0, 40.0], **changes})
         res = with_receivers(metrovib.simulate(short), short.ground)
         bands = list(np.round(res.coords["band"], 1))
         level[name] = res["floor_vdb"][bands.index(40.0), res.coords["receiver"].index("y10")]

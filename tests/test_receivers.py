@@ -179,8 +179,11 @@ def test_receivers_of_a_run_have_levels_and_buildings(run_with_receivers):
     _, _, r = run_with_receivers
     v = r["receiver_velocity"]
     assert v.shape == (r.time.size, 2) and np.all(np.isfinite(v))
-    # the run starts in static equilibrium: no switch-on transient of the static load at t = 0
-    assert np.max(np.abs(v[:25])) < 0.1 * np.max(np.abs(v))
+    # the force record is continued steadily 2 s before t = 0 and after the run (propagation.chain.rolled;
+    # tests/test_levels.py measures that start against an abrupt one). Here the force enters and leaves
+    # the x_window of the receivers (18-42 m) at t = 0 and 1.2 s, so the histories start and end with
+    # its steps at the window's edges: this short run checks the bookkeeping, not a passage's shape.
+    assert r.attrs["propagation_roll_s"] == pytest.approx(2.0)
     bands = r.coords["band"]
     assert bands[0] >= 4.0 and bands[-1] <= 30.0
     adj = r["building_adjustment"]
@@ -243,17 +246,18 @@ def test_propagate_command_with_cache_and_workers(run_with_receivers, tmp_path):
 
 
 def test_propagate_command_with_cache_and_workers_on_a_few_frequencies(run_with_receivers, tmp_path, dask_scheduler):
-    """As above (slow) with the tables on a few frequencies (up to 12 Hz, the transfer functions every
-    2 Hz, the correction every 4 Hz): processes, cache and Dask against the API on the same ground;
+    """As above (slow) with the tables on a few frequencies (up to 30 Hz, the top of the case's
+    4-25 Hz vibration bands; the transfer functions every 3 Hz, the correction every 6 Hz):
+    processes, cache and Dask against the API on the same ground;
     the Dask workers those of the session's cluster (``--dask ADDRESS``; slow: ``--dask local``, and
     the unreachable scheduler, which takes the 30 s connection timeout)."""
     import dataclasses
 
     case, res, _ = run_with_receivers
     few = dataclasses.replace(case.ground, propagation=case.ground.propagation.model_copy(
-        update=dict(fmax=12.0, freq_step=2.0, coupling_freq_step=4.0)))
+        update=dict(fmax=30.0, freq_step=3.0, coupling_freq_step=6.0)))
     r = with_receivers(res, few)
-    assert r.coords["band"][-1] <= 12.0 and np.max(np.abs(r["receiver_velocity"])) > 0
+    assert r.coords["band"][-1] <= 25.0 and np.max(np.abs(r["receiver_velocity"])) > 0
     _propagate_command_with_cache_and_workers(res, few, r, tmp_path, dask=dask_scheduler, unreachable=False)
 
 

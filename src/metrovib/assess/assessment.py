@@ -11,9 +11,8 @@ HTML: :mod:`metrovib.report.html`):
   :func:`mechanisms`); the irregularity PSD against its target spectrum; the force series;
 - :func:`band_table` is the one-third-octave table (``metrovib spectra``).
 
-Record length and bands: :mod:`metrovib.assess.record_levels` (band levels are mean squares over
-the whole record, without the leakage of its ends; the FTA level and a_w are taken over the case's
-``[assessment] vibration_bands``, VLz and VLz,max over GB 10071's 1-80 Hz).
+Record length and bands: :mod:`metrovib.assess.record_levels` (band levels without the leakage of the
+record's ends; FTA level and a_w over ``[assessment] vibration_bands``, VLz over GB 10071's 1-80 Hz).
 """
 
 from __future__ import annotations
