@@ -12,7 +12,7 @@ mechanisms that can produce it, all computed by metrovib:
   HBL, ~118 Hz), fixed.
 
 Two tracks (the paper's 60 MN/m pads; resilient 17 MN/m pads, examples/delhi_resilient.toml) and two
-excitations (FRA class 6 only, as the paper; FRA + ISO 3095 limit rail roughness) are compared.
+excitations (FRA class 6 only, as the paper; FRA + in-service rail and wheel roughness, CNOSSOS-EU) are compared.
 
 Run:  python examples/delhi_band.py            (12 runs of ~10^5 steps, about a minute)
       python examples/delhi_band.py --quick    (25 m runs, a smoke test of the script only)

@@ -4,8 +4,9 @@ One run of ``examples/delhi_receivers.toml`` (the Delhi-type train at 45 km/h ov
 slab track in a single-track TBM tunnel) and its invert force propagated to the same building
 positions (above the axis and 10 / 20 / 30 m aside, at the height of the ground surface) in
 
-1. the full space of the example (no free surface: the receivers are points in the soil);
-2. a homogeneous half-space of the same soil, tunnel axis 16 m deep (free surface at the receivers);
+1. a full space of the same soil, for comparison (no free surface: the receivers are points in the
+   soil, about 6 dB low at the ground surface; ``metrovib check`` warns of it);
+2. the homogeneous half-space of the example, tunnel axis 16 m deep (free surface at the receivers);
 3. a layered profile: 8 m of soft alluvium (c_s 180 m/s) over stiffer alluvium (c_s 320 m/s) on
    a half-space — values typical of Delhi's Indo-Gangetic alluvium, flagged [GUESS] (no site
    survey at hand).
@@ -40,9 +41,9 @@ from metrovib.propagation.ground_keys import GroundSpec
 HERE = Path(__file__).resolve().parent
 ALLUVIUM = dict(density=1900.0, loss_factor=0.06)
 SOILS = {
-    "full space": None,                                               # the example's own [soil]
-    "half-space": {"model": "half_space", "axis_depth": 16.0,
-                   "layers": [dict(shear_wave_speed=250.0, compression_wave_speed=700.0, **ALLUVIUM)]},
+    "full space": {"model": "full_space", "shear_wave_speed": 250.0, "compression_wave_speed": 700.0,
+                   **ALLUVIUM},                                       # for comparison: no free surface
+    "half-space": None,                                               # the example's own [soil]
     "layered": {"model": "half_space", "axis_depth": 16.0,
                 "layers": [dict(thickness=8.0, shear_wave_speed=180.0, compression_wave_speed=600.0, **ALLUVIUM),
                            dict(shear_wave_speed=320.0, compression_wave_speed=900.0, **ALLUVIUM)]},

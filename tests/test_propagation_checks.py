@@ -73,14 +73,13 @@ def test_check_is_quiet_for_the_examples_and_for_a_cut_ten_lines_above_the_band(
 def test_check_names_every_receiver_of_a_full_space_and_none_of_a_half_space():
     from metrovib.propagation.resolution_checks import free_surface_warnings
 
-    case = metrovib.load_case(EXAMPLES / "delhi_receivers.toml")
-    w = free_surface_warnings(case.ground)
-    assert len(w) == len(case.ground.receivers) > 0
+    case = metrovib.load_case(EXAMPLES / "delhi_receivers.toml")          # a half-space
+    assert case.ground.soil.model == "half_space" and free_surface_warnings(case.ground) == []
+    layer = case.ground.soil.layers[0]
+    full = case.updated({"soil": {"model": "full_space", "shear_wave_speed": float(layer.shear_wave_speed),
+                                  "compression_wave_speed": float(layer.compression_wave_speed),
+                                  "density": float(layer.density), "loss_factor": float(layer.loss_factor)}})
+    w = free_surface_warnings(full.ground)
+    assert len(w) == len(full.ground.receivers) > 0
     assert all("full space, which has no free surface" in m and 'model = "half_space"' in m for m in w)
-    assert w[0].startswith(f"receivers[0] ({case.ground.receivers[0].name!r}")
-    soil = case.ground.soil
-    layered = case.updated({"soil": {"model": "half_space", "axis_depth": 16.0, "layers": [
-        {"shear_wave_speed": float(soil.shear_wave_speed),
-         "compression_wave_speed": float(soil.compression_wave_speed), "density": float(soil.density),
-         "loss_factor": float(soil.loss_factor)}]}})
-    assert free_surface_warnings(layered.ground) == []
+    assert w[0].startswith(f"receivers[0] ({full.ground.receivers[0].name!r}")

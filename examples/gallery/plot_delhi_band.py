@@ -24,8 +24,8 @@ excitations is ``python examples/delhi_band.py`` (about a minute).
 # The two tracks
 # --------------
 # ``examples/delhi_resilient.toml`` is the paper's slab track with resilient 17 MN/m pads (the
-# Delhi fastening's stiffness is not published) and FRA class 6 plus ISO 3095 limit rail
-# roughness. The paper's own pads are 60 MN/m.
+# Delhi fastening's stiffness is not published) and FRA class 6 plus in-service roughness: the
+# CNOSSOS-EU "average network" rail and cast-iron tread-braked wheels. The paper's own pads are 60 MN/m.
 from pathlib import Path
 
 import matplotlib.pyplot as plt
