@@ -65,6 +65,8 @@ SPEEDS_KMH = (40.0, 45.0, 50.0)
 PADS = {"paper pads 60 MN/m": 6.0e7, "resilient pads 17 MN/m": 1.7e7}
 FRA_ONLY = {"model": "fra", "grade": 6, "seed": 1, "wavelength_min": 1.524, "wavelength_max": 120.0}
 F_DYN = 16.0            # dynamic range starts here (ISO 14837-1 ground-borne noise; above quasi-static)
+F_FEEL = 80.0           # top band of feelable vibration (ISO 14837-1: 1-80 Hz): the field question is felt
+                        # vibration; above it the cast-iron wheels' short-wave roughness rules the force
 
 
 def contact_stiffness(case) -> float:
@@ -109,12 +111,13 @@ def attribute(f: float, v: float, mech: dict) -> str:
 
 
 def signal_summary(y, fs, v, mech, ref=1e-6) -> dict:
-    """Loudest 1/3-octave band >= 16 Hz, its level, the 40 Hz band level and the strongest line."""
+    """Loudest 1/3-octave band of 16-80 Hz, its level, the 40 Hz band level and the strongest line
+    below the 80 Hz band's upper edge."""
     y = np.asarray(y, dtype=float) - np.mean(y)
     bands = record_band_levels(y, fs, ref=ref)
-    dyn = bands.centres_nominal >= F_DYN
+    dyn = (bands.centres_nominal >= F_DYN) & (bands.centres_nominal <= F_FEEL)
     k = int(np.argmax(np.where(dyn, bands.level_db, -np.inf)))
-    (f_line, _), = S.dominant_frequencies(y, fs, n=1, fmin=F_DYN, fmax=250.0, min_separation=3.0)
+    (f_line, _), = S.dominant_frequencies(y, fs, n=1, fmin=F_DYN, fmax=F_FEEL * 10**0.05, min_separation=3.0)
     return {"band": float(bands.centres_nominal[k]), "level": float(bands.level_db[k]),
             "l40": float(bands.level_db[list(bands.centres_nominal).index(40.0)]),
             "line": f_line, "cause": attribute(f_line, v, mech)}
@@ -152,7 +155,7 @@ def main(quick: bool = False) -> dict:
     print(f"  P2 lies in 35-40 Hz for pad stiffness {k35 / 1e6:.1f}-{k40 / 1e6:.1f} MN/m")
 
     results = {}
-    print("\nLoudest one-third-octave band >= 16 Hz [Hz] (level dB; 40 Hz band dB), strongest line [Hz] "
+    print("\nLoudest one-third-octave band of 16-80 Hz [Hz] (level dB; 40 Hz band dB), strongest line [Hz] "
           "and its cause\n(force levels re 1 N, accelerations re 1e-6 m/s^2)")
     for pad_name, kp in PADS.items():
         for exc_name, irr in (("FRA only", FRA_ONLY), ("FRA + roughness", None)):

@@ -30,9 +30,11 @@ CASES = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("swee
 SWEEPS = {"sweep_small.toml": 8, "sweep_paper.toml": 400}
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 #: cases with [[receivers]] -> (receiver, FTA floor level [VdB] of a 1 s window of the passage, over the
-#: 5-40 Hz bands: was 37.78 VdB from 1 Hz up to fmax = 40 Hz, before levels were band-limited, band
-#: levels leakage-free and the force record continued steadily before and after the run)
-RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 35.84)}
+#: 5-40 Hz bands). History of the pinned value at y10: 37.78 VdB from 1 Hz up to fmax = 40 Hz; 35.84
+#: band-limited, leakage-free, with a steady passage; 35.67 with the CNOSSOS-EU ISO 3095 row (no
+#: extrapolation); 33.04 with the example's in-service rail and wheel roughness (-9.0 dB in this
+#: 1 s window), two elements per fastener bay (+0.6 dB) and the half-space (+6.4 dB)
+RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 33.04)}
 STEPS = 400
 
 
@@ -146,7 +148,7 @@ def test_receiver_example_runs_to_the_building(name):
 @pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
 def test_receiver_example_runs_to_the_building_on_a_shorter_track(name):
     """As test_receiver_example_runs_to_the_building (slow) for the pinned receiver alone, on a
-    201 m track: the same FTA floor level (35.84 VdB at y10 over 5-40 Hz, within 0.01 dB)."""
+    201 m track: the same FTA floor level (33.04 VdB at y10 over 5-40 Hz)."""
     receiver, _ = RECEIVER_CASES[name]
     res = _receiver_example(name, track_length=201.0, receivers=[receiver])
     assert res.coords["receiver"] == [receiver]
@@ -218,16 +220,22 @@ def _floor_level_reduction_of_the_fst(**changes):
 def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings():
     """The Delhi receivers with the slab track and with a steel-spring FST (f0 7.3 Hz), first 1 s of
     the passage: in the 40 Hz band (5.5 f0, deep in the isolation range) the floor level 10 m aside is
-    lower by more than 6 dB (12.3 dB with these settings; 16.2 dB with freq_step 0.5 Hz, which
-    `metrovib check` asks for at this 1 s record: the FST's weak 40 Hz band is sensitive to the
-    interpolation of coarse lines and to the ringing at fmax, docs/case-format.md)."""
+    lower by more than 6 dB (printed; the FST's weak 40 Hz band is sensitive to the interpolation
+    of coarse lines, freq_step 2 Hz here where `metrovib check` asks for 0.5 Hz at this 1 s record,
+    and to the ringing at fmax, docs/case-format.md)."""
     assert _floor_level_reduction_of_the_fst() > 6.0
+
+
+#: the examples' soil as a full space: the same soil without the free surface, for a cheaper comparison
+#: of two tracks (both see the same path; the half-space costs several times more per frequency)
+FULL_SPACE = {"model": "full_space", "shear_wave_speed": 250.0, "compression_wave_speed": 700.0,
+              "density": 1900.0, "loss_factor": 0.06}
 
 
 def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings_on_a_shorter_track():
     """As above (slow) for the receiver y10 alone, on 201 m tracks, with the substructure correction
-    every 4 Hz instead of 1 Hz (its cost is frequencies x wavenumbers of the track's node grid, and
-    the FST's 0.3 m grid has twice the slab track's): the FST lowers the 40 Hz band floor level by
-    more than 6 dB (15.3 dB here; 16.2 dB with the 321 m tracks and the same correction step)."""
-    assert _floor_level_reduction_of_the_fst(track_length=201.0, receivers=["y10"],
+    every 4 Hz instead of 1 Hz (its cost is frequencies x wavenumbers of the track's node grid) and
+    the examples' soil as a full space (the comparison of two tracks over one path; the slow test
+    keeps the half-space): the FST lowers the 40 Hz band floor level by more than 6 dB."""
+    assert _floor_level_reduction_of_the_fst(track_length=201.0, receivers=["y10"], soil=FULL_SPACE,
                                              **{"propagation.coupling_freq_step": 4.0}) > 6.0
