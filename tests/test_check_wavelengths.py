@@ -84,3 +84,18 @@ def test_check_prints_the_wavelength_table_and_warns_where_no_spectrum_reaches(t
     text = _check(tmp_path, {"irregularity": {"model": "roughness", "fra_grade": 6}})
     assert "40 35.5-44.7 0.895-1.13 yes roughness" in text
     assert "assessment band(s) need wavelengths" not in text
+
+
+def test_a_random_wheel_roughness_is_not_held_to_the_rail_elements_of_a_local_defect():
+    """A cast-iron wheel roughness down to 0.04 m (312 Hz at 12.5 m/s) asks no finer rail mesh (a
+    random spectrum, like the rail roughness: the rail's bending waves at that frequency, metres
+    long, are what the mesh resolves), but it still asks 20 time steps per shortest wavelength."""
+    from metrovib.excitation import defect_resolution
+    from metrovib.excitation.wheel_roughness import WheelRoughnessParams
+
+    src = build_source(WheelRoughnessParams(model="wheel_roughness", spectrum="cast_iron", wavelength_min=0.04),
+                       wheel_radius=0.43)
+    assert src.feature_length == pytest.approx(0.04, rel=0.02) and src.random_spectrum
+    assert defect_resolution(src, 12.5, 1e-4, 0.3) == []
+    coarse = defect_resolution(src, 12.5, 4e-4, 0.3)             # 0.04 m in 8 steps of 5 mm
+    assert [w.what for w in coarse] == ["dt"]

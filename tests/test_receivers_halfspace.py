@@ -43,8 +43,10 @@ def test_a_deep_tunnel_in_a_half_space_gives_the_full_space_histories():
 def _case_dict(soil, receivers, **propagation):
     from test_receivers import _case
 
+    # fmax 20 Hz carries the bands up to 16 Hz (upper edge 17.8 Hz): the levels are over those
     return _case(soil=soil, receivers=receivers,
-                 propagation=dict(dict(fmax=20.0, freq_step=2.0, x_window=6.0), **propagation))
+                 propagation=dict(dict(fmax=20.0, freq_step=2.0, x_window=6.0), **propagation),
+                 assessment=dict(vibration_bands=[4.0, 16.0], noise_bands=[16.0, 16.0]))
 
 
 def test_a_layered_soil_validates_and_refuses_receivers_above_the_surface():

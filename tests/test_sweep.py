@@ -576,7 +576,9 @@ def test_the_whole_record_vlz_is_the_reports_and_is_there_for_short_records():
     expected = 20 * np.log10(amp / np.sqrt(2) / 1e-6)
     assert record_vlz(tone, fs) == pytest.approx(expected, abs=0.1)      # 2 s: padded, rescaled
     long = np.tile(tone, 3)                                                # 6 s: no padding needed
-    assert record_vlz(long, fs) == pytest.approx(assess.vlz(long, fs), abs=1e-9)
+    # the record's levels continue it evenly (no jump between its ends); a pure tone's slope kink at
+    # the joins leaks 0.03 dB against the periodic periodogram of whole cycles (assess.vlz)
+    assert record_vlz(long, fs) == pytest.approx(assess.vlz(long, fs), abs=0.05)
     assert record_vlz(long, fs) == pytest.approx(expected, abs=0.01)
 
 

@@ -39,7 +39,8 @@ def defect_resolution(source, speed: float, dt: float, element_length: float,
     Returns
     -------
     list of ResolutionWarning, empty if the feature spans >= 20 steps of travel v dt and
-    >= 4 rail elements. Each names the dt or element length it needs.
+    >= 4 rail elements (not asked of a random roughness spectrum, ``source.random_spectrum``).
+    Each names the dt or element length it needs.
     """
     L = float(source.feature_length)
     out = []
@@ -48,7 +49,10 @@ def defect_resolution(source, speed: float, dt: float, element_length: float,
         out.append(ResolutionWarning("dt", dt, need,
                                      f"{source.name}: its {L:.4g} m feature is crossed in {L / (speed * dt):.3g} "
                                      f"steps at {speed} m/s (< {STEPS_PER_FEATURE}); needs dt <= {need:.3g} s"))
-    if L < ELEMENTS_PER_FEATURE * element_length:
+    # a random roughness spectrum (rail or wheel) is no local feature: the rail's response to its
+    # shortest wave, at v / lambda, needs the rail's bending wave at that frequency resolved (metres
+    # at a few hundred Hz: the track checks), not the roughness wavelength itself
+    if L < ELEMENTS_PER_FEATURE * element_length and not getattr(source, "random_spectrum", False):
         need = L / ELEMENTS_PER_FEATURE
         out.append(ResolutionWarning("element_length", element_length, need,
                                      f"{source.name}: its {L:.4g} m feature spans {L / element_length:.3g} rail "

@@ -163,6 +163,8 @@ class WheelRoughnessSource:
     """
 
     kind: ClassVar[Literal["wheel"]] = "wheel"
+    #: a random spectrum, not a local defect (no rail-element check: excitation.resolution)
+    random_spectrum: ClassVar[bool] = True
     name: str
     wheel: tuple[int, ...] | Literal["all"]
     radius: float
