@@ -31,7 +31,7 @@ def run(tmp_path_factory):
     from test_receivers import _case
 
     tmp = tmp_path_factory.mktemp("cmp")
-    case = _case(propagation=dict(fmax=16.0, freq_step=8.0, x_window=4.0, tol=1e-2), receivers=RECEIVERS,
+    case = _case(propagation=dict(fmax=16.0, freq_step=8.0, x_window=4.0, tol=1e-2, roll=0.5), receivers=RECEIVERS,
                  assessment=dict(vibration_bands=[4.0, 12.5], noise_bands=[16.0, 25.0]))   # fmax 16 Hz
     case = case.updated({"run.x_start": 26.0, "run.x_end": 34.0})
     metrovib.simulate(case).save(tmp / "run.nc")

@@ -30,9 +30,9 @@ CASES = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("swee
 SWEEPS = {"sweep_small.toml": 8, "sweep_paper.toml": 400}
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 #: cases with [[receivers]] -> (receiver, FTA floor level [VdB] of a 1 s window of the passage, over the
-#: 5-40 Hz bands: was 37.78 VdB from 1 Hz up to fmax = 40 Hz, before levels were band-limited, band
-#: levels leakage-free and the force record continued steadily before and after the run)
-RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 35.84)}
+#: 5-40 Hz bands): 37.78 VdB from 1 Hz up to fmax = 40 Hz; 35.84 band-limited, leakage-free, with a
+#: steady passage; 35.67 with the CNOSSOS-EU ISO 3095 row (no extrapolation)
+RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 35.67)}
 STEPS = 400
 
 
@@ -146,9 +146,10 @@ def test_receiver_example_runs_to_the_building(name):
 @pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
 def test_receiver_example_runs_to_the_building_on_a_shorter_track(name):
     """As test_receiver_example_runs_to_the_building (slow) for the pinned receiver alone, on a
-    201 m track: the same FTA floor level (35.84 VdB at y10 over 5-40 Hz, within 0.01 dB)."""
+    201 m track, the force record continued 0.5 s before and after the run instead of 2 s
+    (propagation.roll): the pinned FTA floor level within 0.5 dB."""
     receiver, _ = RECEIVER_CASES[name]
-    res = _receiver_example(name, track_length=201.0, receivers=[receiver])
+    res = _receiver_example(name, track_length=201.0, receivers=[receiver], **{"propagation.roll": 0.5})
     assert res.coords["receiver"] == [receiver]
 
 
@@ -191,7 +192,7 @@ def test_ground_models_script_shows_the_free_surface_amplification_with_coarser_
     def coarser(path, *args, **kwargs):
         return load_case(path, *args, **kwargs).updated({
             "track.length": 201.0, "run.x_end": 180.0, "propagation.coupling_freq_step": 5.0,
-            "propagation.tol": 1e-2})
+            "propagation.tol": 1e-2, "propagation.roll": 0.5})
 
     monkeypatch.setattr(metrovib, "load_case", coarser)
     _free_surface_gain(mod.main(quick=True))
@@ -230,4 +231,4 @@ def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings_on_a_sh
     the FST's 0.3 m grid has twice the slab track's): the FST lowers the 40 Hz band floor level by
     more than 6 dB (15.3 dB here; 16.2 dB with the 321 m tracks and the same correction step)."""
     assert _floor_level_reduction_of_the_fst(track_length=201.0, receivers=["y10"],
-                                             **{"propagation.coupling_freq_step": 4.0}) > 6.0
+                                             **{"propagation.coupling_freq_step": 4.0, "propagation.roll": 0.5}) > 6.0

@@ -25,7 +25,9 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 TUNNEL = dict(model="pip_thin", radius=3.0, thickness=0.25, E=50e9, poisson=0.3, density=2500.0)
 SOIL = dict(model="full_space", shear_wave_speed=250.0, compression_wave_speed=700.0, density=1900.0,
             loss_factor=0.1)
-PROP = dict(fmax=30.0, freq_step=1.0, x_window=12.0)
+#: the force record continued 0.5 s before and after the 1.2 s run (propagation.roll; default 2 s:
+#: 4.4x the record, the cost of the short runs grows with it)
+PROP = dict(fmax=30.0, freq_step=1.0, x_window=12.0, roll=0.5)
 #: the levels of these short, cheap runs (fmax 30 Hz) over the bands up to 25 Hz: an fmax below the
 #: upper edge of the highest vibration band is an error of the case
 ASSESS = dict(vibration_bands=[4.0, 25.0], noise_bands=[16.0, 25.0])

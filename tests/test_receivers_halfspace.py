@@ -45,7 +45,7 @@ def _case_dict(soil, receivers, **propagation):
 
     # fmax 20 Hz carries the bands up to 16 Hz (upper edge 17.8 Hz): the levels are over those
     return _case(soil=soil, receivers=receivers,
-                 propagation=dict(dict(fmax=20.0, freq_step=2.0, x_window=6.0), **propagation),
+                 propagation=dict(dict(fmax=20.0, freq_step=2.0, x_window=6.0, roll=0.5), **propagation),
                  assessment=dict(vibration_bands=[4.0, 16.0], noise_bands=[16.0, 16.0]))
 
 

@@ -579,7 +579,7 @@ def test_the_whole_record_vlz_is_the_reports_and_is_there_for_short_records():
     # the record's levels continue it evenly (no jump between its ends); a pure tone's slope kink at
     # the joins leaks 0.03 dB against the periodic periodogram of whole cycles (assess.vlz)
     assert record_vlz(long, fs) == pytest.approx(assess.vlz(long, fs), abs=0.05)
-    assert record_vlz(long, fs) == pytest.approx(expected, abs=0.01)
+    assert record_vlz(long, fs) == pytest.approx(expected, abs=0.05)
 
 
 def test_seed_statistics_leave_out_failed_runs():

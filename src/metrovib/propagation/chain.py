@@ -14,7 +14,7 @@ half-space). This module is the glue between them and a metrovib run:
   switch it on at t = 0, a transient of the finite record, not of the train). The run also
   starts the train abruptly at full speed and ends it abruptly: at the receivers both would be
   steps of the quasi-static passage, broadband transients inside the record. So the force record
-  is continued ``ROLL_S`` seconds before t = 0 and after its end with its first and last patterns
+  is continued ``propagation.roll`` seconds (default ``ROLL_S``) before t = 0 and after its end with its first and last patterns
   moving on at the train's speed (:func:`rolled`: the train arriving and leaving steadily), and the
   receivers see the change from the first state of that continuation; the histories are kept for
   the run's own times.
@@ -41,7 +41,8 @@ __all__ = ["propagate", "with_receivers", "propagate_dataset", "load_ground", "r
 
 log = logging.getLogger(__name__)
 
-#: seconds the force record is continued before t = 0 and after its end (:func:`rolled`)
+#: default seconds the force record is continued before t = 0 and after its end (:func:`rolled`;
+#: the case key ``propagation.roll``)
 ROLL_S = 2.0
 
 
@@ -136,7 +137,7 @@ def propagate(series: dict, time, track, ground: GroundSpec, *, assessment=None,
     bands_nominal, bands = level_bands(fb.shape[0], dt, fmax, assessment)
     vib = vibration_range(bands, assessment, fmax=fmax)
     x_nodes = track.x_nodes
-    fb_ext, n_roll = rolled(fb, dt, x_nodes, speed)
+    fb_ext, n_roll = rolled(fb, dt, x_nodes, speed, ground.propagation.roll)
     cf = coupled_invert_force(fb_ext, dt, track, ground, fmax=fmax, cache_dir=cache_dir)
     run = slice(n_roll, n_roll + fb.shape[0])
     t1 = _time.perf_counter()

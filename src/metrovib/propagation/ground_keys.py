@@ -81,6 +81,9 @@ class PropagationParams(Params):
     x_window: Positive | None = Field(
         None, description="use only the nodes within this distance of the receivers' x range [m] "
                           "(default: the whole track)")
+    roll: Annotated[float, Field(ge=0.0, le=60.0)] = Field(
+        2.0, description="seconds the force record is continued before t = 0 and after its end by its first "
+                         "and last patterns moving on at the train's speed (a steady passage; 0: none) [s]")
 
 
 class PipParams(Params):
