@@ -181,11 +181,11 @@ def test_receivers_of_a_run_have_levels_and_buildings(run_with_receivers):
     _, _, r = run_with_receivers
     v = r["receiver_velocity"]
     assert v.shape == (r.time.size, 2) and np.all(np.isfinite(v))
-    # the force record is continued steadily 2 s before t = 0 and after the run (propagation.chain.rolled;
+    # the force record is continued steadily before t = 0 and after the run (propagation.roll, 0.5 s here;
     # tests/test_levels.py measures that start against an abrupt one). Here the force enters and leaves
     # the x_window of the receivers (18-42 m) at t = 0 and 1.2 s, so the histories start and end with
     # its steps at the window's edges: this short run checks the bookkeeping, not a passage's shape.
-    assert r.attrs["propagation_roll_s"] == pytest.approx(2.0)
+    assert r.attrs["propagation_roll_s"] == pytest.approx(PROP["roll"])
     bands = r.coords["band"]
     assert bands[0] >= 4.0 and bands[-1] <= 30.0
     adj = r["building_adjustment"]
