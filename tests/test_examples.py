@@ -33,7 +33,8 @@ SCRIPTS = sorted(EXAMPLES.glob("*.py"))
 #: 5-40 Hz bands). History of the pinned value at y10: 37.78 VdB from 1 Hz up to fmax = 40 Hz; 35.84
 #: band-limited, leakage-free, with a steady passage; 35.67 with the CNOSSOS-EU ISO 3095 row (no
 #: extrapolation); 33.04 with the example's in-service rail and wheel roughness (-9.0 dB in this
-#: 1 s window), two elements per fastener bay (+0.6 dB) and the half-space (+6.4 dB)
+#: 1 s window), two elements per fastener bay (+0.6 dB) and the half-space (+6.4 dB),
+#: all measured with the default 2 s roll (the shorter-track test continues 0.5 s)
 RECEIVER_CASES = {"delhi_receivers.toml": ("y10", 33.04)}
 STEPS = 400
 
@@ -148,9 +149,10 @@ def test_receiver_example_runs_to_the_building(name):
 @pytest.mark.parametrize("name", sorted(RECEIVER_CASES))
 def test_receiver_example_runs_to_the_building_on_a_shorter_track(name):
     """As test_receiver_example_runs_to_the_building (slow) for the pinned receiver alone, on a
-    201 m track: the same FTA floor level (33.04 VdB at y10 over 5-40 Hz)."""
+    201 m track, the force record continued 0.5 s before and after the run instead of 2 s
+    (propagation.roll): the pinned FTA floor level within 0.5 dB."""
     receiver, _ = RECEIVER_CASES[name]
-    res = _receiver_example(name, track_length=201.0, receivers=[receiver])
+    res = _receiver_example(name, track_length=201.0, receivers=[receiver], **{"propagation.roll": 0.5})
     assert res.coords["receiver"] == [receiver]
 
 
@@ -193,7 +195,7 @@ def test_ground_models_script_shows_the_free_surface_amplification_with_coarser_
     def coarser(path, *args, **kwargs):
         return load_case(path, *args, **kwargs).updated({
             "track.length": 201.0, "run.x_end": 180.0, "propagation.coupling_freq_step": 5.0,
-            "propagation.tol": 1e-2})
+            "propagation.tol": 1e-2, "propagation.roll": 0.5})
 
     monkeypatch.setattr(metrovib, "load_case", coarser)
     _free_surface_gain(mod.main(quick=True))
@@ -238,4 +240,4 @@ def test_the_floating_slab_lowers_the_floor_level_at_the_delhi_buildings_on_a_sh
     the examples' soil as a full space (the comparison of two tracks over one path; the slow test
     keeps the half-space): the FST lowers the 40 Hz band floor level by more than 6 dB."""
     assert _floor_level_reduction_of_the_fst(track_length=201.0, receivers=["y10"], soil=FULL_SPACE,
-                                             **{"propagation.coupling_freq_step": 4.0}) > 6.0
+                                             **{"propagation.coupling_freq_step": 4.0, "propagation.roll": 0.5}) > 6.0

@@ -25,7 +25,9 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 TUNNEL = dict(model="pip_thin", radius=3.0, thickness=0.25, E=50e9, poisson=0.3, density=2500.0)
 SOIL = dict(model="full_space", shear_wave_speed=250.0, compression_wave_speed=700.0, density=1900.0,
             loss_factor=0.1)
-PROP = dict(fmax=30.0, freq_step=1.0, x_window=12.0)
+#: the force record continued 0.5 s before and after the 1.2 s run (propagation.roll; default 2 s:
+#: 4.4x the record, the cost of the short runs grows with it)
+PROP = dict(fmax=30.0, freq_step=1.0, x_window=12.0, roll=0.5)
 #: the levels of these short, cheap runs (fmax 30 Hz) over the bands up to 25 Hz: an fmax below the
 #: upper edge of the highest vibration band is an error of the case
 ASSESS = dict(vibration_bands=[4.0, 25.0], noise_bands=[16.0, 25.0])
@@ -179,11 +181,11 @@ def test_receivers_of_a_run_have_levels_and_buildings(run_with_receivers):
     _, _, r = run_with_receivers
     v = r["receiver_velocity"]
     assert v.shape == (r.time.size, 2) and np.all(np.isfinite(v))
-    # the force record is continued steadily 2 s before t = 0 and after the run (propagation.chain.rolled;
+    # the force record is continued steadily before t = 0 and after the run (propagation.roll, 0.5 s here;
     # tests/test_levels.py measures that start against an abrupt one). Here the force enters and leaves
     # the x_window of the receivers (18-42 m) at t = 0 and 1.2 s, so the histories start and end with
     # its steps at the window's edges: this short run checks the bookkeeping, not a passage's shape.
-    assert r.attrs["propagation_roll_s"] == pytest.approx(2.0)
+    assert r.attrs["propagation_roll_s"] == pytest.approx(PROP["roll"])
     bands = r.coords["band"]
     assert bands[0] >= 4.0 and bands[-1] <= 30.0
     adj = r["building_adjustment"]
