@@ -1,12 +1,12 @@
 """Fixtures shared by the test modules: what several tests compute alike is computed once per session.
 
-The suite runs on one worker process per core, at most 4 (pytest-xdist, ``-n auto`` in ``pyproject.toml``;
-``-n 0`` runs it in one process); a session fixture is computed once per worker.
+The suite runs on one worker process per core, at most 4 (pytest-xdist, ``-n auto`` in
+``pyproject.toml``; ``-n 0`` runs it in one process); a session fixture is computed once per worker.
 
-- ``transfer_cache``: one transfer-function cache folder for the whole session (shared by the workers). ``METROVIB_CACHE``
-  points there from the start (autouse), so a command that falls back on the default cache
-  (``metrovib run``/``propagate`` without ``--cache``, sweeps and reports with receivers) neither
-  reads nor writes the user's ``~/.cache/metrovib/ground``, and starts cold in every session.
+- ``transfer_cache``: one transfer-function cache folder for the whole session, shared by the
+  workers. ``METROVIB_CACHE`` points there from the start (autouse), so a command that falls back
+  on the default cache (``metrovib run``/``propagate`` without ``--cache``, sweeps and reports with
+  receivers) neither reads nor writes the user's ``~/.cache/metrovib/ground``, and starts cold in every session.
   Tests that compute the same tables (same tunnel, soil, frequencies, wavenumbers and track) pass
   it as ``cache_dir``/``--cache`` and share them; a test of the cache itself (cold, then warm)
   passes its own empty folder (``tmp_path``) or ``--no-cache``.
