@@ -48,14 +48,7 @@ def presets(name: Optional[str] = typer.Argument(None, help="a preset name: show
         return
     if isinstance(name, str) and name in TRACK_PRESETS:
         p = TRACK_PRESETS[name]
-        tab = Table(title=f"{p.name}: {p.description}", header_style="bold")
-        tab.add_column("key")
-        tab.add_column("value", justify="right")
-        tab.add_column("source")
-        tab.add_row("model", p.model, "")
-        for key, v in p.values.items():
-            tab.add_row(key, _shown(v.value), v.source)
-        console.print(tab)
+        console.print(_values_table(p))
         for n in p.notes:
             console.print(f"note: {n}", highlight=False)
         return
@@ -65,13 +58,7 @@ def presets(name: Optional[str] = typer.Argument(None, help="a preset name: show
         fail(CaseError(f"{exc.messages[0]}; track presets: " + ", ".join(repr(n) for n in TRACK_PRESETS),
                        key=exc.key), 2)
     s = preset_summary(p)
-    tab = Table(title=f"{p.name}: {p.description}", header_style="bold")
-    tab.add_column("key")
-    tab.add_column("value", justify="right")
-    tab.add_column("source")
-    tab.add_row("model", p.model, "")
-    for key, v in p.values.items():
-        tab.add_row(key, _shown(v.value), v.source)
+    tab = _values_table(p)
     if p.car_length is not None:
         tab.add_row("(car length)", f"{p.car_length.value:g}", p.car_length.source)
     console.print(tab)
@@ -79,6 +66,18 @@ def presets(name: Optional[str] = typer.Argument(None, help="a preset name: show
                   f"mass {s['mass_t']:.1f} t", highlight=False)
     for n in p.notes:
         console.print(f"note: {n}", highlight=False)
+
+
+def _values_table(p) -> Table:
+    """A preset's keys, values and sources (vehicle or track preset), under its name and description."""
+    tab = Table(title=f"{p.name}: {p.description}", header_style="bold")
+    tab.add_column("key")
+    tab.add_column("value", justify="right")
+    tab.add_column("source")
+    tab.add_row("model", p.model, "")
+    for key, v in p.values.items():
+        tab.add_row(key, _shown(v.value), v.source)
+    return tab
 
 
 def _shown(value) -> str:
