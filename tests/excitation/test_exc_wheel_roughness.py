@@ -93,7 +93,7 @@ def test_wheels_are_independent_realisations():
     src = source(wavelength_min=0.001, wavelength_max=0.02, seed=11)
     p = src.amplitudes**2 / 2
     sigma = np.sqrt(np.sum(p**2) / 2) / np.sum(p)
-    s = C * np.arange(16384) / 16384
+    s = C * np.arange(8192) / 8192                  # harmonics 135..2702 < 4096: orthogonal on this grid
     r = np.array([src.exact(s, j) for j in range(8)])
     rho = np.corrcoef(r)[np.triu_indices(8, 1)]
     assert sigma < 0.03
