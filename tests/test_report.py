@@ -185,6 +185,35 @@ def test_report_psd_of_the_profile_under_the_wheel_matches_the_target(short_run)
     assert np.all(np.isnan(pr["target"][pr["omega"] > 2 * np.pi / 1.524 * 1.01]))
 
 
+def test_the_target_of_a_table_roughness_is_its_band_and_the_report_of_such_a_run_is_written(app, tmp_path):
+    """The report's target PSD of a CNOSSOS-EU roughness with FRA above: the table within its
+    wavelength band, FRA within its own, NaN elsewhere (the table holds 0.0008-2 m only: the report
+    must not ask it for wavelengths outside; it raised for the 0.04-1.524 m band of the Delhi
+    examples). A 0.3 s run of such a case with wheel roughness gives its HTML report."""
+    from metrovib.assess.assessment import target_psd
+    from metrovib.excitation.roughness import roughness_psd
+
+    case = metrovib.load_case(EXAMPLES / "paper_40ms.toml").to_dict()
+    case["irregularity"] = [
+        {"model": "roughness", "spectrum": "cnossos_average_network", "wavelength_min": 0.04,
+         "wavelength_max": 1.524, "fra_grade": 6, "seed": 1},
+        {"model": "wheel_roughness", "spectrum": "cast_iron", "seed": 2, "wavelength_min": 0.04}]
+    case = metrovib.case_from_dict(case)
+    om = np.geomspace(0.01, 1e4, 400)                         # 0.6 mm to 630 m
+    t = target_psd(case.irregularities[0], om)
+    rough = (om > 2 * np.pi / 1.524) & (om <= 2 * np.pi / 0.04)
+    np.testing.assert_allclose(t[rough], roughness_psd(om[rough], "cnossos_average_network", 0.0))
+    fra = (om >= 2 * np.pi / 120.0) & (om < 2 * np.pi / 1.524)
+    np.testing.assert_allclose(t[fra], fra_psd(om[fra], 6))
+    assert np.all(np.isnan(t[om > 2 * np.pi / 0.04])) and np.all(np.isnan(t[om < 2 * np.pi / 120.0]))
+    short = case.updated({"run.x_end": case.run.x_start + 0.3 * case.run.speed})
+    path = tmp_path / "rough.nc"
+    metrovib.simulate(short).save(path)
+    res = CliRunner().invoke(app, ["report", str(path), "-o", str(tmp_path / "rough.html")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "rough.html").stat().st_size > 10_000
+
+
 def test_roughness_model_reproduces_its_band_levels():
     """A sample of the ``roughness`` model has the ISO 3095 limit levels (+ offset) in its bands."""
     p = roughness.RoughnessParams(offset_db=5.0, fra_grade=0, fade_in=0.0, wavelength_min=0.02,

@@ -45,7 +45,7 @@ except NameError:  # sphinx-gallery runs the script from its folder, without __f
     EXAMPLES = Path.cwd().parent
 resilient = metrovib.load_case(EXAMPLES / "delhi_resilient.toml")
 PADS = {"paper pads 60 MN/m": 6.0e7, "resilient pads 17 MN/m": 1.7e7}
-a = resilient.track.element_length                     # m, fastener spacing (0.6 m)
+a = resilient.track.pad.spacing or resilient.track.element_length   # m, fastener spacing (0.6 m)
 
 # %%
 # 1-2. Wavelengths and fastener passing
@@ -123,18 +123,20 @@ ax_k.set(xlabel="pad stiffness [MN/m]", ylabel="P2 frequency [Hz]", title="P2 ag
 # %%
 # Confirming it in time
 # ---------------------
-# One run over the resilient track at 45 km/h with FRA + rail roughness. The one-third-octave
-# band of the wheel-rail force that is loudest above 16 Hz (above the quasi-static part) is where
-# the energy goes.
+# One run over the resilient track at 45 km/h with FRA + rail and wheel roughness. The
+# one-third-octave band of the wheel-rail force that is loudest within 16-80 Hz (above the
+# quasi-static part, within the feelable range; the wheels' short-wave roughness makes the force
+# louder still at a few hundred Hz, which reaches buildings as ground-borne noise) is where the
+# feelable energy goes.
 short = resilient.updated({"run.x_end": 30.0, "output.probes": [{"layer": "rail", "x": 25.0},
                                                                  {"layer": "slab", "x": 25.0}]})
 run = metrovib.simulate(short)
 fs = 1.0 / short.run.dt
 force = run["contact_force"][:, 0] - run["contact_force"][:, 0].mean()
 bands = record_band_levels(force, fs, ref=1.0)
-dynamic = bands.centres_nominal >= 16.0
+dynamic = (bands.centres_nominal >= 16.0) & (bands.centres_nominal <= 80.0)
 loudest_band = float(bands.centres_nominal[dynamic][np.argmax(bands.level_db[dynamic])])
-print(f"loudest band of the wheel-rail force above 16 Hz: {loudest_band:g} Hz")
+print(f"loudest band of the wheel-rail force within 16-80 Hz: {loudest_band:g} Hz")
 
 fig, (ax_f, ax_b) = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
 f, pxx = psd_welch(force, fs, nperseg=8192)

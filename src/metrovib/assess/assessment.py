@@ -278,7 +278,9 @@ def target_psd(irregularity, omega):
         s, inside = band(p.wavelength_min, p.wavelength_max, fra_psd(om, p.grade))
     elif p.model == "roughness":
         from ..excitation.roughness import roughness_psd
-        s, inside = band(p.wavelength_min, p.wavelength_max, roughness_psd(om, p.spectrum, p.offset_db))
+        inside = (om >= 2 * np.pi / p.wavelength_max) & (om <= 2 * np.pi / p.wavelength_min)
+        s = np.zeros(om.shape)                 # the table holds 0.0008-2 m only: evaluated within the band
+        s[inside] = roughness_psd(om[inside], p.spectrum, p.offset_db)
         if p.fra_grade:
             s2, in2 = band(p.fra_wavelength_min, p.fra_wavelength_max, fra_psd(om, p.fra_grade))
             s, inside = s + s2, inside | in2
