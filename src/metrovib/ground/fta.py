@@ -12,6 +12,9 @@ Here every level is in SI: L_F in dB re 1 N/m^0.5, TM_line in dB re 1 (m/s)/(N/m
 L_F + TM_line is a velocity level in dB re 1 m/s; :func:`velocity_levels` converts to
 VdB re 1 micro-inch/s (FTA) and dB re 1e-8 m/s. (The manual states L_F and TM_line in US units;
 the SI form is the same equation with consistent references.)
+
+The General Vibration Assessment's empirical base curves and speed term (§6.4) live in
+:mod:`.fta_general`; :func:`base_curve` and :func:`speed_adjustment` are re-exported here.
 """
 
 from __future__ import annotations
@@ -31,12 +34,13 @@ from .buildings import (  # noqa: F401
     building_adjustment,
     velocity_levels,
 )
+from .fta_general import base_curve, speed_adjustment
 from .receiver_groups import group_receivers
 from .transfer import _check_tol, map_frequencies, resolve, table_task
 
 __all__ = ["third_octave_bands", "band_lines", "line_transfer_mobility", "force_density",
            "velocity_levels", "BUILDINGS", "BUILDING_METHODS", "BuildingAdjustment", "building_adjustment",
-           "V_REF_VDB", "V_REF_SI"]
+           "V_REF_VDB", "V_REF_SI", "base_curve", "speed_adjustment"]
 
 def third_octave_bands(fmin=4.0, fmax=250.0):
     """Exact base-10 one-third-octave centres 10^(k/10) Hz (IEC 61260-1), nominal fmin to fmax.
