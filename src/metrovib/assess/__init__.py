@@ -9,7 +9,9 @@ Modules, leaf first (no cycles):
   excitation mechanisms, band tables);
 - :mod:`~metrovib.assess.record_levels`: whole-record levels of a passage: band levels without
   leakage, overall levels band-limited to the ``[assessment]`` bands;
-- :mod:`~metrovib.assess.metrics`: the scalar metrics of one run (peaks, percentiles, levels).
+- :mod:`~metrovib.assess.metrics`: the scalar metrics of one run (peaks, percentiles, levels);
+- :mod:`~metrovib.assess.noise`: ground-borne noise from floor velocity (room sound pressure,
+  A-weighting, the FTA conversion and criteria).
 """
 
 from .bands import (A_REF, ThirdOctaveResult, band_limited, even_extension, running_rms,  # noqa: F401
