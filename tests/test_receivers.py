@@ -201,6 +201,31 @@ def test_receivers_of_a_run_have_levels_and_buildings(run_with_receivers):
     assert "receiver_velocity_above" in df and not any(c.startswith("invert_force") for c in df)
 
 
+def test_receivers_of_a_run_have_their_ground_borne_noise_and_the_fta_general_assessment(run_with_receivers):
+    """The building's room (above: the FTA rule; side: no building, NaN) over the case's noise bands
+    (16-25 Hz here), and the FTA general assessment at the slant distance from the invert."""
+    from metrovib.assess.noise import velocity_to_pressure_db
+    from metrovib.ground.fta_general import base_curve, speed_adjustment
+
+    case, _, r = run_with_receivers
+    bands = np.round(r.coords["band"], 1)
+    noise = (bands >= 16.0) & (bands <= 25.0)
+    np.testing.assert_allclose(r["floor_noise_db"][noise, 0], r["floor_vdb"][noise, 0] + velocity_to_pressure_db(),
+                               atol=1e-9)                                              # -5.56 dB
+    assert np.all(np.isnan(r["floor_noise_db"][~noise, 0])) and np.all(np.isnan(r["floor_noise_db"][:, 1]))
+    assert np.isfinite(r["floor_gbn_dba"][0]) and np.isnan(r["floor_gbn_dba"][1])
+    assert r["floor_gbn_fta_dba"][0] == pytest.approx(r["floor_fta_vdb"][0] - 50.0)    # peak below 30 Hz
+    d = np.hypot([0.0, 10.0], 12.0 + TUNNEL["radius"])
+    np.testing.assert_allclose(r["receiver_fta_general_distance"], d)
+    np.testing.assert_allclose(r["receiver_fta_general_vdb"], base_curve(d) + speed_adjustment(case.run.speed))
+    assert r["floor_fta_general_vdb"][0] == pytest.approx(r["receiver_fta_general_vdb"][0] - 10.0 + 6.0)
+    assert "16-25 Hz" in r.attrs["propagation_noise_bands_used"]
+    from metrovib.assess.metrics import case_metrics
+
+    m = case_metrics(r)
+    assert m["receiver_above_floor_gbn_dba"] == r["floor_gbn_dba"][0]
+
+
 def test_propagate_on_the_saved_result_equals_the_receivers_of_the_run(run_with_receivers, tmp_path, transfer_cache):
     # the tables from the session's cache (their keys hold the track rebuilt from the file: a track
     # that differed from the run's would compute its own)

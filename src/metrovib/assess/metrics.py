@@ -53,8 +53,10 @@ METRIC_DOCS = {
     "receiver_{name}_floor_vdb_max": ("VdB", "highest one-third-octave floor level of the vibration bands "
                                              "(floor_vdb_max)"),
     "receiver_{name}_floor_vlz_db": ("dB", "GB 10070 VLz re 1e-6 m/s^2 on the floor, whole record (floor_vlz_db)"),
+    "receiver_{name}_floor_gbn_dba": ("dBA", "ground-borne noise in the receiver's room, maximum 1 s running "
+                                             "A-weighted level (floor_gbn_dba; NaN without a building)"),
 }
-_RECEIVER_METRICS = ("fta_vdb", "floor_fta_vdb", "floor_vdb_max", "floor_vlz_db")
+_RECEIVER_METRICS = ("fta_vdb", "floor_fta_vdb", "floor_vdb_max", "floor_vlz_db", "floor_gbn_dba")
 
 
 def case_metrics(result, contact_percentiles: Sequence[float] = CONTACT_PERCENTILES) -> dict:
@@ -92,7 +94,8 @@ def _receiver_metrics(result) -> dict:
     for i, name in enumerate(result.coords["receiver"]):
         for k in _RECEIVER_METRICS:
             var = "receiver_fta_vdb" if k == "fta_vdb" else k
-            out[f"receiver_{name}_{k}"] = float(result[var][i])
+            if var in result.series:           # floor_gbn_dba: not in the results of earlier releases
+                out[f"receiver_{name}_{k}"] = float(result[var][i])
     return out
 
 
@@ -125,7 +128,8 @@ def metric_units(name: str) -> tuple:
     """(units, long name) of a metric column, or of a statistic ``{metric}_{mean|std|...}``."""
     pattern = re.sub(r"probe(\d+)_", "probe{i}_", name)
     pattern = re.sub(r"^contact_force_p[\d.]+$", "contact_force_p{q}", pattern)
-    pattern = re.sub(r"^receiver_.+?_(floor_fta_vdb|floor_vdb_max|floor_vlz_db|fta_vdb)$", r"receiver_{name}_\1",
+    pattern = re.sub(r"^receiver_.+?_(floor_fta_vdb|floor_vdb_max|floor_vlz_db|floor_gbn_dba|fta_vdb)$",
+                     r"receiver_{name}_\1",
                      pattern)
     if pattern in METRIC_DOCS:
         return METRIC_DOCS[pattern]

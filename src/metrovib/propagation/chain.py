@@ -36,6 +36,7 @@ from .ground_keys import GROUND_SECTIONS, GroundSpec, ground_from_dict
 from .invert_force import coupled_invert_force
 from .receiver_metrics import (building_sources, level_bands, receiver_levels, receiver_vlz, resolved_fmax,
                                vibration_range)
+from .receiver_noise import general_assessment_levels, noise_range, receiver_noise
 
 __all__ = ["propagate", "with_receivers", "propagate_dataset", "load_ground", "rolled", "ROLL_S"]
 
@@ -81,7 +82,7 @@ def rolled(force, dt, x_nodes, speed, seconds=ROLL_S):
 
 
 def propagate(series: dict, time, track, ground: GroundSpec, *, assessment=None, train_length=None, speed=None,
-              workers=1, cache_dir=None) -> tuple[dict, dict, dict]:
+              track_model=None, workers=1, cache_dir=None) -> tuple[dict, dict, dict]:
     """Receivers of a run: the invert force, the receiver histories and their levels.
 
     Parameters
@@ -102,7 +103,11 @@ def propagate(series: dict, time, track, ground: GroundSpec, *, assessment=None,
         (:func:`metrovib.vehicle.train_length`); default the modelled track length.
     speed : float, optional
         Train speed [m/s]: the force record is continued before and after the run at this speed
-        (:func:`rolled`); default none (the receivers see the run start and stop abruptly).
+        (:func:`rolled`); default none (the receivers see the run start and stop abruptly). Also the
+        speed of the FTA general assessment beside the levels (NaN without it).
+    track_model : str, optional
+        The case's ``track.model``: the track treatment of the FTA general assessment
+        (:mod:`metrovib.propagation.receiver_noise`).
     workers, cache_dir :
         Processes over frequencies and the transfer-function cache
         (:func:`metrovib.ground.receiver_response`); a ``distributed.Client`` for Dask.
@@ -176,6 +181,16 @@ def propagate(series: dict, time, track, ground: GroundSpec, *, assessment=None,
                    receiver_building=np.array([r.building or "" for r in ground.receivers], dtype=str))
         out.update(receiver_levels(out["receiver_velocity"], dt, ground, bands, vib))
         out.update(receiver_vlz(out["receiver_acceleration"], dt, out["building_adjustment"], ground))
+        noise = noise_range(bands, assessment)
+        out.update(receiver_noise(out["receiver_velocity"], dt, ground, bands, out, noise))
+        general, general_attrs = general_assessment_levels(ground, speed, track_model)
+        out.update(general)
+        attrs.update(general_attrs)
+        attrs["noise_bands_used"] = (range_description(bands_nominal[noise[0]][0], bands_nominal[noise[0]][-1],
+                                                       noise[1], extension=False)
+                                     + ("" if noise[2] else " (fmax cuts assessment.noise_bands: the noise "
+                                                            "levels miss its upper bands)")) if np.any(noise[0]) \
+            else "none: the record carries no noise band"
         coords["receiver"] = [r.name for r in ground.receivers]
         info = rr.attrs
         attrs.update(transfer_n_modes_max=int(np.max(info["n_modes"])),
@@ -191,7 +206,8 @@ def _case_inputs(case) -> dict:
     """What :func:`propagate` takes from the run's case: its ``[assessment]``, the train length and speed."""
     from ..vehicle.full_car import train_length
 
-    return {"assessment": case.assessment, "train_length": train_length(case.vehicle), "speed": case.run.speed}
+    return {"assessment": case.assessment, "train_length": train_length(case.vehicle), "speed": case.run.speed,
+            "track_model": case.track.model}
 
 
 def with_receivers(result, ground: GroundSpec, track=None, *, workers=1, cache_dir=None):

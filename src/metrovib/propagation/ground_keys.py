@@ -21,13 +21,37 @@ from ..ground.ground_params import SoilParams, TunnelParams
 from ..halfspace.layered_params import LayeredSoilParams
 from ..results.result_format import RECEIVER_VARIABLES
 
-__all__ = ["ReceiverParams", "PropagationParams", "PipParams", "PipModel", "GroundSpec", "ground_from_dict",
+__all__ = ["RoomParams", "ReceiverParams", "PropagationParams", "PipParams", "PipModel", "GroundSpec",
+           "ground_from_dict",
            "GROUND_SECTIONS", "RECEIVER_VARIABLES"]
 
 #: the case sections of the propagation model (in the order a resolved case writes them)
 GROUND_SECTIONS = ("tunnel", "soil", "receivers", "propagation")
 
 # ---------------------------------------------------------------- schemas
+class RoomParams(Params):
+    """The room a receiver's floor radiates into, for its ground-borne noise (``[receivers.room]``).
+
+    ``L_p = L_v + 10 lg sigma + 10 lg(4 S / A) - 5.6 dB`` per band (:mod:`metrovib.assess.noise`).
+    Typical values: sigma about 1 above the floor's coincidence frequency, lower below it (0.1-1 for
+    timber floors at 30-60 Hz [GUESS]); a furnished 4 m x 4 m room radiating from its floor has
+    S = 16 m^2 and A = 8-16 m^2 sabine (reverberation time 0.5 s in 40 m^3), 10 lg(4 S / A) = +6 to
+    +9 dB; the FTA rule (sigma = 1, 4 S / A = 1, the default) is the room term 0 dB.
+    """
+
+    radiation_efficiency: Positive = Field(1.0, description="radiation efficiency sigma of the floor [-]")
+    radiating_area: Positive | None = Field(None, description="radiating area S [m^2] (with absorption_area)")
+    absorption_area: Positive | None = Field(None, description="room absorption area A [m^2 sabine] "
+                                                               "(with radiating_area)")
+
+    @model_validator(mode="after")
+    def _both(self):
+        if (self.radiating_area is None) != (self.absorption_area is None):
+            raise ValueError("@radiating_area: give radiating_area and absorption_area together (the room term "
+                             "10 lg(4 S / A)) or neither (0 dB, the FTA rule)")
+        return self
+
+
 class ReceiverParams(Params):
     """A point in the soil where the ground motion is computed (``[[receivers]]``)."""
 
@@ -44,6 +68,8 @@ class ReceiverParams(Params):
                                "and +6 dB) or 'detailed' (per-band FTA detailed-assessment coupling-loss "
                                "curves and ANC 2001 floor amplification); allowed: " + ", ".join(BUILDING_METHODS))
     horizontal: bool = Field(False, description="also the horizontal motion (not available yet: must be false)")
+    room: RoomParams | None = Field(None, description="room for the ground-borne noise (table; default the FTA "
+                                                      "rule, L_p = L_v - 5.6 dB)")
 
     @model_validator(mode="after")
     def _checks(self):
@@ -52,6 +78,9 @@ class ReceiverParams(Params):
         if self.building_method not in BUILDING_METHODS:
             raise ValueError(f"@building_method: unknown method {self.building_method!r}; allowed: "
                              f"{', '.join(BUILDING_METHODS)}")
+        if self.room is not None and self.building is None:
+            raise ValueError("@room: a room needs the receiver's building (the floor it radiates from); set "
+                             "building, allowed: " + ", ".join(BUILDINGS))
         if self.horizontal:
             raise ValueError("@horizontal: horizontal receiver motion is not available yet "
                              "(metrovib.ground.receiver_response is vertical only); allowed: false")

@@ -119,6 +119,24 @@ RECEIVER_VARIABLES = {
     "floor_vlz_db": (("receiver",), "dB re 1e-6 m/s^2",
                      "GB 10070 VLz on the floor: receiver_vlz_db + the flat adjustment (general), or of the "
                      "bands with the per-band adjustments (detailed)"),
+    "floor_noise_db": (("band", "receiver"), "dB re 20 micro-Pa",
+                       "unweighted ground-borne noise in the room per band: floor_vdb + 10 lg sigma + 10 lg(4 S / A) "
+                       "- 5.6 dB over the noise bands (NaN outside them and without a building)"),
+    "floor_gbn_dba": (("receiver",), "dB(A) re 20 micro-Pa",
+                      "ground-borne noise: maximum 1 s running A-weighted level of the floor history over the "
+                      "noise bands, radiated into the receiver's room (NaN without a building)"),
+    "floor_gbn_fta_dba": (("receiver",), "dB(A) re 20 micro-Pa",
+                          "ground-borne noise by FTA's conversion floor_fta_vdb + K (2018 Table 6-14; NaN without "
+                          "a building)"),
+    "receiver_fta_general_vdb": (("receiver",), "VdB re 1 micro-inch/s",
+                                 "FTA general assessment at the receiver: rapid-transit base curve at the slant "
+                                 "distance, speed and track-treatment adjustments (NaN outside 3.05-91.4 m)"),
+    "floor_fta_general_vdb": (("receiver",), "VdB re 1 micro-inch/s",
+                              "FTA general assessment on the floor: receiver_fta_general_vdb + the general "
+                              "building adjustment"),
+    "receiver_fta_general_distance": (("receiver",), "m",
+                                      "slant distance from the track (the invert) to the receiver, of the FTA "
+                                      "general assessment"),
     "substructure_force_change": (("band",), "dB",
                                   "band level of invert_force_per_metre minus that of the rigid-invert force"),
 }
