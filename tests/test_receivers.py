@@ -253,8 +253,19 @@ def _propagate_command_with_cache_and_workers(res, ground, r, tmp_path, dask="lo
     assert any((tmp_path / "cache").iterdir())
     np.testing.assert_allclose(open_result(tmp_path / "rec.nc")["receiver_velocity"].values, r["receiver_velocity"],
                                rtol=1e-12, atol=1e-300)
-    again = CliRunner().invoke(app, args)                   # from the cache, serial
+    from metrovib.cli.common import console
+
+    width, console.width = console.width, 250                       # one line per receiver in the table
+    try:
+        again = CliRunner().invoke(app, args)                       # from the cache, serial
+    finally:
+        console.width = width
     assert again.exit_code == 0
+    # the table: the FTA general assessment and the ground-borne noise beside the model's levels
+    assert "FTA general assessment free field / floor" in again.output and "ground-borne noise" in again.output
+    general = f"{float(r['receiver_fta_general_vdb'][0]):.1f} / {float(r['floor_fta_general_vdb'][0]):.1f} VdB"
+    noise = f"{float(r['floor_gbn_dba'][0]):.1f} dBA ({float(r['floor_gbn_fta_dba'][0]):.1f})"
+    assert general in again.output and noise in again.output, again.output
     a = open_result(tmp_path / "rec.nc")
     np.testing.assert_allclose(a["receiver_velocity"].values, r["receiver_velocity"], rtol=1e-12, atol=1e-300)
     if unreachable:

@@ -152,16 +152,31 @@ def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of
     tab.add_column("receiver")
     band = _band_words(out.attrs)
     for c in ("x, y, z [m]", "building", f"FTA level free field{band}", f"FTA level floor{band}",
-              "max vibration band floor level"):
+              "max vibration band floor level", "FTA general assessment free field / floor",
+              "ground-borne noise (FTA K)"):
         tab.add_column(c, justify="right")
     for i, r in enumerate(ground.receivers):
         tab.add_row(r.name, f"{r.x:g}, {r.y:g}, {r.z:g}", r.building or "-",
                     f"{float(out['receiver_fta_vdb'][i]):.1f} VdB", f"{float(out['floor_fta_vdb'][i]):.1f} VdB",
-                    f"{float(out['floor_vdb_max'][i]):.1f} VdB")
+                    f"{float(out['floor_vdb_max'][i]):.1f} VdB", _general_words(out, i), _noise_words(out, i))
     console.print(tab)
     console.print(f"FTA levels: maximum 1 s running rms, {out.attrs.get('propagation_vibration_bands', '')}; "
+                  f"ground-borne noise: maximum 1 s running A-weighted level, "
+                  f"{out.attrs.get('propagation_noise_bands_used', '')}; "
                   f"coupling {ground.propagation.coupling}; fmax {out.attrs.get('propagation_fmax', 0):.4g} Hz; "
                   f"{time.perf_counter() - t0:.1f} s; wrote {output}", highlight=False)
+
+
+def _general_words(out, i) -> str:
+    """``a / b VdB``: the FTA general assessment of receiver i (free field / floor), '-' outside its range."""
+    free, floor = (float(out[k][i]) for k in ("receiver_fta_general_vdb", "floor_fta_general_vdb"))
+    return "-" if not np.isfinite(free) else f"{free:.1f} / {floor:.1f} VdB"
+
+
+def _noise_words(out, i) -> str:
+    """``a dBA (b)``: the ground-borne noise of receiver i and FTA's conversion, '-' without a building."""
+    gbn, fta = (float(out[k][i]) for k in ("floor_gbn_dba", "floor_gbn_fta_dba"))
+    return "-" if not np.isfinite(gbn) else f"{gbn:.1f} dBA ({fta:.1f})"
 
 
 def _band_words(attrs) -> str:
@@ -278,6 +293,10 @@ def _summary(result, wall, written):
         for i, name in enumerate(result.coords["receiver"]):
             tab.add_row(f"receiver {name}: FTA level free field / floor{band}",
                         f"{result['receiver_fta_vdb'][i]:.1f} / {result['floor_fta_vdb'][i]:.1f} VdB")
+            if "floor_fta_general_vdb" in result.series:
+                tab.add_row(f"receiver {name}: FTA general assessment free field / floor",
+                            _general_words(result, i))
+                tab.add_row(f"receiver {name}: ground-borne noise (FTA conversion)", _noise_words(result, i))
     tab.add_row("wall time (all)", f"{wall:.2f} s")
     tab.add_row("wall time (simulate)", f"{c['wall_time_s']:.2f} s")
     console.print(tab)
