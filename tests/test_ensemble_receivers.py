@@ -72,7 +72,8 @@ def test_ensemble_members_carry_their_receivers_equal_to_single_runs(runs):
     member, single = runs["members"][SEEDS.index(2)], runs["single"]
     assert set(member.series) == set(single.series) and "floor_vdb" in member.series
     for name, value in single.series.items():
-        assert np.array_equal(member[name], value), name        # bit for bit
+        nan = np.asarray(value).dtype.kind == "f"                      # NaN: the noise of no building
+        assert np.array_equal(member[name], value, equal_nan=nan), name        # bit for bit
     members = runs["members"]
     assert not np.array_equal(members[0]["receiver_velocity"], members[1]["receiver_velocity"])
     assert member.attrs["propagation_building_sources"].startswith("detailed: FTA 2018 detailed assessment")

@@ -23,9 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import bands as B
-from . import spectra as S
-from . import weighting as W
+from . import bands as B, spectra as S, weighting as W
 from .record_levels import FMAX, FMIN, case_assessment, record_awk, record_band_levels, record_fta_level, vlz_from_bands
 
 __all__ = ["ProbeLevels", "Mechanisms", "Assessment", "assess", "probe_levels", "mechanisms",
@@ -255,34 +253,34 @@ def target_psd(irregularity, omega):
     roughness; ``german``, ``chinese``, ``sncf``: their spectra in their bands; a tuple of sources:
     the sum of their targets; other models have no target (None).
     """
+    from ..excitation import spectrum_psd
     from ..excitation.irregularity import fra_psd
+    from ..excitation.roughness import roughness_psd
 
     om = np.asarray(omega, dtype=float)
 
-    def band(lo_lam, hi_lam, values):
+    def band(lo_lam, hi_lam, psd):          # psd(om) evaluated within the band only (tables end there)
         inside = (om >= 2 * np.pi / hi_lam) & (om <= 2 * np.pi / lo_lam)
-        return np.where(inside, values, 0.0), inside
+        s = np.zeros(om.shape)
+        s[inside] = psd(om[inside])
+        return s, inside
 
     if isinstance(irregularity, (tuple, list)):          # several sources: the sum of their targets
-        parts = [target_psd(q, om) for q in irregularity]
-        parts = [t for t in parts if t is not None]
+        parts = [t for t in (target_psd(q, om) for q in irregularity) if t is not None]
         if not parts:
             return None
         total = np.nansum(np.stack(parts), axis=0)
         return np.where(np.all(np.isnan(np.stack(parts)), axis=0), np.nan, total)
     p = irregularity
     if p.model in ("german", "chinese", "sncf"):
-        from ..excitation import spectrum_psd
-        s, inside = band(p.wavelength_min, p.wavelength_max, spectrum_psd(p.model, om, getattr(p, "level", None)))
+        level = getattr(p, "level", None)
+        s, inside = band(p.wavelength_min, p.wavelength_max, lambda w: spectrum_psd(p.model, w, level))
     elif p.model == "fra":
-        s, inside = band(p.wavelength_min, p.wavelength_max, fra_psd(om, p.grade))
+        s, inside = band(p.wavelength_min, p.wavelength_max, lambda w: fra_psd(w, p.grade))
     elif p.model == "roughness":
-        from ..excitation.roughness import roughness_psd
-        inside = (om >= 2 * np.pi / p.wavelength_max) & (om <= 2 * np.pi / p.wavelength_min)
-        s = np.zeros(om.shape)                 # the table holds 0.0008-2 m only: evaluated within the band
-        s[inside] = roughness_psd(om[inside], p.spectrum, p.offset_db)
+        s, inside = band(p.wavelength_min, p.wavelength_max, lambda w: roughness_psd(w, p.spectrum, p.offset_db))
         if p.fra_grade:
-            s2, in2 = band(p.fra_wavelength_min, p.fra_wavelength_max, fra_psd(om, p.fra_grade))
+            s2, in2 = band(p.fra_wavelength_min, p.fra_wavelength_max, lambda w: fra_psd(w, p.fra_grade))
             s, inside = s + s2, inside | in2
     else:
         return None
