@@ -100,10 +100,20 @@ def _load_script(path):
 
 
 def test_delhi_band_script_runs_and_finds_p2_of_the_paper_track(delhi_band_quick):
-    _, results, out = delhi_band_quick              # main(quick=True), run once (tests/conftest.py)
+    """examples/delhi_band.py in its smoke-test mode (one test: under xdist each worker would run the
+    session fixture again): the mechanisms and the P2 band hold."""
+    mod, results, out = delhi_band_quick            # main(quick=True), run once (tests/conftest.py)
     assert results and "P2 = " in out
     p2 = float(out.split("P2 = ")[1].split()[0])
     assert p2 == pytest.approx(55.6, abs=0.2)          # the coupled P2 pole of the paper's 60 MN/m pads
+    base = metrovib.load_case(EXAMPLES / "delhi_resilient.toml")
+    stiff = mod.track_mechanisms(base.updated({"track.pad.stiffness": 6.0e7}))
+    soft = mod.track_mechanisms(base)
+    assert stiff["p2"] == pytest.approx(55.6, abs=1.0) and 35.0 < soft["p2"] < 40.0
+    assert any(110 < f < 125 for f in soft["track"])
+    for kmh in (40.0, 45.0, 50.0):
+        force = results[("resilient pads 17 MN/m", "FRA + roughness", kmh)]["wheel-rail force"]
+        assert force["band"] == 40.0 and "P2" in force["cause"]
 
 
 def _first_second(case, **changes):

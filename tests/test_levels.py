@@ -188,7 +188,9 @@ def test_an_fmax_that_cuts_the_vibration_bands_is_a_case_error():
 def test_the_default_fmax_covers_the_noise_bands_and_the_margin_of_the_check():
     from metrovib.propagation.resolution_checks import propagation_warnings
 
-    case = metrovib.load_case(EXAMPLES / "delhi_receivers.toml")
+    data = metrovib.load_case(EXAMPLES / "delhi_receivers.toml").to_dict()
+    assert data["propagation"].pop("fmax") == 100.0           # the example's: the vibration bands only
+    case = metrovib.case_from_dict(data)
     assert case.ground.propagation.fmax is None
     r = case.run
     T, dt = (r.x_end - r.x_start) / r.speed, r.dt * case.output.every

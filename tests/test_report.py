@@ -229,19 +229,6 @@ def test_roughness_model_reproduces_its_band_levels():
     assert "roughness" in metrovib.IRREGULARITIES
 
 
-def test_delhi_example_quick_run(delhi_band_quick):
-    """examples/delhi_band.py in its smoke-test mode: the mechanisms and the P2 band hold."""
-    mod, results, _ = delhi_band_quick              # main(quick=True), run once (tests/conftest.py)
-    base = metrovib.load_case(EXAMPLES / "delhi_resilient.toml")
-    stiff = mod.track_mechanisms(base.updated({"track.pad.stiffness": 6.0e7}))
-    soft = mod.track_mechanisms(base)
-    assert stiff["p2"] == pytest.approx(55.6, abs=1.0) and 35.0 < soft["p2"] < 40.0
-    assert any(110 < f < 125 for f in soft["track"])
-    for kmh in (40.0, 45.0, 50.0):
-        force = results[("resilient pads 17 MN/m", "FRA + roughness", kmh)]["wheel-rail force"]
-        assert force["band"] == 40.0 and "P2" in force["cause"]
-
-
 def test_case_table_shows_train_car_lists():
     """A train's list of cars is summarised in the case table (it used to crash the report)."""
     from metrovib.report.html import _value
