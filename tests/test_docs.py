@@ -31,9 +31,10 @@ def test_assessment_page_lists_the_criteria_the_code_applies():
 
     page = (DOC.parent / "assessment.md").read_text(encoding="utf-8").replace("\u2212", "-")
     for category, level in FTA_CRITERIA_VDB.items():
-        row = re.search(rf"^\| {category}: [^|]+\| (\S+) \| (\S+) \|$", page, re.M)
+        row = re.search(rf"^\| {category}: [^|]+\| (\S+) \| (\S+) \| (\S+) \|$", page, re.M)
         assert row, f"FTA category {category} missing"
-        assert (float(row[1]), float(row[2])) == (level["frequent"], level["infrequent"])
+        assert (float(row[1]), float(row[2]), float(row[3])) == (level["frequent"], level["occasional"],
+                                                                  level["infrequent"])
     for zone, (day, night) in GB10070_LIMITS_DB.items():
         assert re.search(rf"\| `{zone}` \| {day:g} \| {night:g} \|$", page, re.M), zone
     for building, loss in BUILDINGS.items():

@@ -34,12 +34,12 @@ Z_WEIGHTS_DB = MappingProxyType(dict(zip(
 GB 10070/10071 (added to the band level)."""
 
 FTA_CRITERIA_VDB = MappingProxyType({
-    1: MappingProxyType({"frequent": 65.0, "infrequent": 65.0}),  # vibration-sensitive
-    2: MappingProxyType({"frequent": 72.0, "infrequent": 80.0}),  # residences, sleeping
-    3: MappingProxyType({"frequent": 75.0, "infrequent": 83.0}),  # institutional, daytime
+    1: MappingProxyType({"frequent": 65.0, "occasional": 65.0, "infrequent": 65.0}),  # vibration-sensitive
+    2: MappingProxyType({"frequent": 72.0, "occasional": 75.0, "infrequent": 80.0}),  # residences, sleeping
+    3: MappingProxyType({"frequent": 75.0, "occasional": 78.0, "infrequent": 83.0}),  # institutional, daytime
 })
-"""FTA ground-borne vibration criteria [VdB re 1e-6 in/s] by land-use category; frequent
-means more than 70 events per day, infrequent fewer than 70."""
+"""FTA ground-borne vibration criteria [VdB re 1e-6 in/s] by land-use category (FTA 2018 Table 6-3):
+frequent means more than 70 events per day, occasional 30 to 70, infrequent fewer than 30."""
 
 GB10070_LIMITS_DB = MappingProxyType({
     "special_residential": (65.0, 65.0),

@@ -26,7 +26,7 @@ from .registry import CONTACTS, IRREGULARITIES, SECTION_PARSERS, TRACKS, VEHICLE
 __all__ = ["Case", "load_case", "case_from_dict", "case_key", "SECTIONS"]
 
 SECTIONS = ("name", "plugins", "track", "vehicle", "contact", "irregularity", "run", "output", "assessment",
-            "tunnel", "soil", "receivers", "propagation")
+            "tunnel", "soil", "receivers", "propagation", "criteria")
 _MODEL_SECTIONS = ("track", "vehicle", "contact", "irregularity", "run", "output", "assessment")
 _DEFAULTS = {"contact": {"model": "hertz", "wheel_radius": 0.43}, "irregularity": {"model": "none"},
              "output": {}, "assessment": {}}

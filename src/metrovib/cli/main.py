@@ -160,11 +160,22 @@ def propagate(result_file: Path = typer.Argument(..., help="result file (.nc) of
                     f"{float(out['receiver_fta_vdb'][i]):.1f} VdB", f"{float(out['floor_fta_vdb'][i]):.1f} VdB",
                     f"{float(out['floor_vdb_max'][i]):.1f} VdB", _general_words(out, i), _noise_words(out, i))
     console.print(tab)
+    _print_verdicts(ground, out, out["band"].values)
     console.print(f"FTA levels: maximum 1 s running rms, {out.attrs.get('propagation_vibration_bands', '')}; "
                   f"ground-borne noise: maximum 1 s running A-weighted level, "
                   f"{out.attrs.get('propagation_noise_bands_used', '')}; "
                   f"coupling {ground.propagation.coupling}; fmax {out.attrs.get('propagation_fmax', 0):.4g} Hz; "
                   f"{time.perf_counter() - t0:.1f} s; wrote {output}", highlight=False)
+
+
+def _print_verdicts(ground, levels, bands):
+    """The case's own [[criteria]] at its receivers, if it has any."""
+    from .verdicts import verdict_table
+
+    tab = verdict_table(ground.criteria, levels, [r.name for r in ground.receivers],
+                        [r.building or "" for r in ground.receivers], bands)
+    if tab is not None:
+        console.print(tab)
 
 
 def _general_words(out, i) -> str:
@@ -300,6 +311,12 @@ def _summary(result, wall, written):
     tab.add_row("wall time (all)", f"{wall:.2f} s")
     tab.add_row("wall time (simulate)", f"{c['wall_time_s']:.2f} s")
     console.print(tab)
+    if "floor_fta_vdb" in result.series:
+        from ..assess.assessment import rebuild_case
+
+        ground = rebuild_case(result.case_toml).ground
+        if ground is not None:
+            _print_verdicts(ground, result.series, result.coords["band"])
     for w in written:
         console.print(f"wrote {w}")
     if p.size == 0:

@@ -26,7 +26,7 @@ __all__ = ["RoomParams", "ReceiverParams", "PropagationParams", "PipParams", "Pi
            "GROUND_SECTIONS", "RECEIVER_VARIABLES"]
 
 #: the case sections of the propagation model (in the order a resolved case writes them)
-GROUND_SECTIONS = ("tunnel", "soil", "receivers", "propagation")
+GROUND_SECTIONS = ("tunnel", "soil", "receivers", "propagation", "criteria")
 
 # ---------------------------------------------------------------- schemas
 class RoomParams(Params):
@@ -203,6 +203,7 @@ class GroundSpec:
     soil: SoilParams | LayeredSoilParams
     receivers: tuple = ()
     propagation: PropagationParams = PropagationParams()
+    criteria: tuple = ()                 # CriterionParams: the case's own limits ([[criteria]])
 
     @property
     def model(self) -> PipModel:
@@ -219,6 +220,8 @@ class GroundSpec:
         if self.receivers:
             out["receivers"] = [r.model_dump(mode="json", exclude_none=True) for r in self.receivers]
         out["propagation"] = self.propagation.model_dump(mode="json", exclude_none=True)
+        if self.criteria:
+            out["criteria"] = [c.model_dump(mode="json", exclude_none=True) for c in self.criteria]
         return out
 
 
@@ -325,9 +328,32 @@ def ground_from_dict(data, errors: list, format_errors, *, need_receivers=False)
             if r is not None and r.z > soil.axis_depth * (1 + 1e-9):
                 errors.append(f"receivers[{i}].z: {r.z} m is above the ground surface (soil.axis_depth = "
                               f"{soil.axis_depth} m above the axis); allowed: z <= {soil.axis_depth}")
+    criteria = _criteria(data.get("criteria", []), names, errors, one)
     if len(errors) > n0:
         return None
-    return GroundSpec(tunnel, soil, tuple(receivers), prop)
+    return GroundSpec(tunnel, soil, tuple(receivers), prop, tuple(criteria))
+
+
+def _criteria(raw, receiver_names, errors, one) -> list:
+    """``[[criteria]]``: validated, names unique, the receivers and buildings they name known."""
+    from ..assess.criteria import CriterionParams
+
+    if not isinstance(raw, list):
+        errors.append("criteria: must be an array of tables [[criteria]]")
+        return []
+    out = [one(CriterionParams, c, f"criteria[{i}]") for i, c in enumerate(raw)]
+    names = [c.name for c in out if c is not None]
+    for name in {n for n in names if names.count(n) > 1}:
+        errors.append(f"criteria[{names.index(name)}].name: {name!r} is used by more than one criterion")
+    for i, c in enumerate(out):
+        for r in (c.receivers or []) if c is not None else []:
+            if r not in receiver_names:
+                errors.append(f"criteria[{i}].receivers: no receiver is named {r!r}; allowed: "
+                              f"{', '.join(receiver_names) or '(none)'}")
+        for b in (c.buildings or []) if c is not None else []:
+            if b not in BUILDINGS:
+                errors.append(f"criteria[{i}].buildings: unknown building type {b!r}; allowed: {', '.join(BUILDINGS)}")
+    return out
 
 
 #: the case reads these sections through the registry (the case stage imports no later stage)

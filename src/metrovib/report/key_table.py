@@ -55,6 +55,14 @@ def _sections():
         key_rows(ReceiverParams, "receivers[].")
     yield "`[propagation]`", (PropagationParams.__doc__ or "").strip().splitlines()[0], \
         key_rows(PropagationParams, "propagation.")
+    from ..assess.criteria import CriterionParams
+
+    yield "`[[criteria]]`", (CriterionParams.__doc__ or "").strip().splitlines()[0], \
+        key_rows(CriterionParams, "criteria[].")
+    from ..propagation.ground_keys import RoomParams
+
+    yield "`receivers[].room`", (RoomParams.__doc__ or "").strip().splitlines()[0], \
+        key_rows(RoomParams, "receivers[].room.")
     yield "sub-tables", "beam layers, springs and damping", (
         key_rows(BeamSection, "<beam>.") + key_rows(SpringDashpot, "<spring>.") + key_rows(Rayleigh, "track.rayleigh."))
     yield "track-form sub-tables", "discrete supports, slabs, masses, ballast, sections, absorbing ends", (
