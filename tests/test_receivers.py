@@ -311,12 +311,22 @@ def test_the_report_has_an_at_the_receivers_section(run_with_receivers, receiver
 
 
 def test_run_command_writes_the_receivers(tmp_path, transfer_cache):
-    case = _case()               # the tables of run_with_receivers: from the session's cache if it ran
+    """... and judges the case's own [[criteria]] (the tables of run_with_receivers: from the session's
+    cache if it ran; the criteria do not enter the tables' key)."""
+    spec = dict(name="spec", quantity="floor_fta_vdb", limit=1000.0, receivers=["above"], source="spec 4.2")
+    case = _case(criteria=[spec])
     (tmp_path / "case.toml").write_text(case.to_toml())
-    out = CliRunner().invoke(app, ["run", str(tmp_path / "case.toml"), "-o", str(tmp_path / "out.nc"), "-q",
-                                   "--cache", str(transfer_cache)])
+    from metrovib.cli.common import console
+
+    width, console.width = console.width, 250
+    try:
+        out = CliRunner().invoke(app, ["run", str(tmp_path / "case.toml"), "-o", str(tmp_path / "out.nc"), "-q",
+                                       "--cache", str(transfer_cache)])
+    finally:
+        console.width = width
     assert out.exit_code == 0, out.output
     assert "receiver above: FTA level" in out.output
+    assert "the case's criteria at the receivers" in out.output and "meets" in out.output and "spec 4.2" in out.output
     ds = open_result(tmp_path / "out.nc")
     assert ds["receiver_velocity"].dims == ("time", "receiver") and "floor_vdb" in ds
     import pandas as pd
