@@ -16,7 +16,7 @@ from metrovib import CaseError, case_from_dict, load_case
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 BASE = tomllib.loads((EXAMPLES / "paper_40ms.toml").read_text(encoding="utf-8"))
 SECTION_KEYS = ["name", "plugins", "track", "vehicle", "contact", "irregularity", "run", "output", "assessment",
-                "tunnel", "soil", "receivers", "propagation"]
+                "tunnel", "soil", "receivers", "propagation", "criteria"]
 TRACK_COMMON = ["ends", "absorbing", "sections"]
 SLAB3_KEYS = ["model", "length", "element_length", "rayleigh", "rail", "slab", "base", "pad", "mortar", "hbl",
               *TRACK_COMMON]
