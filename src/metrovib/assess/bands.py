@@ -197,7 +197,7 @@ def third_octave_levels(a, fs, fmin=1.0, fmax=250.0, ref=A_REF, method="fft", ex
 
 # ---------------------------------------------------------------- finite records without leakage
 def even_extension(x):
-    """The record followed by its time reverse, ``[x_0 .. x_{n-1}, x_{n-1} .. x_0]``, shape (2n, ...).
+    """The record followed by its time reverse, ``[x_0, ..., x_{n-1}, x_{n-1}, ..., x_0]``, shape (2n, ...).
 
     A DFT treats a record as one period of a periodic signal; a passage record (the train standing
     at the start, gone or elsewhere at the end) then jumps between its ends, and the jump leaks a
