@@ -287,7 +287,8 @@ def test_build_checks_what_the_builder_returns():
 def _public_functions():
     mods = ["metrovib", "metrovib.assess", "metrovib.assess.receptance", "metrovib.excitation.irregularity", "metrovib.model.static",
             "metrovib.fem.elements", "metrovib.ground", "metrovib.halfspace", "metrovib.excitation", "metrovib.propagation",
-            "metrovib.track", "metrovib.engine.newmark"]
+            "metrovib.track", "metrovib.engine.newmark", "metrovib.assess.noise", "metrovib.assess.criteria",
+            "metrovib.ground.fta_general", "metrovib.propagation.receiver_noise"]
     seen = {}
     for name in mods:
         mod = importlib.import_module(name)

@@ -219,14 +219,3 @@ def test_running_level_checks_its_input():
         N.max_running_a_weighted_level(v, 1 / FS, edges=(100.0, 50.0))
     with pytest.raises(ValueError, match="kind: unknown value 'slow'"):
         N.max_running_a_weighted_level(v, 1 / FS, kind="slow")
-
-
-@pytest.mark.parametrize("name", [n for n in N.__all__ if callable(getattr(N, n))])
-def test_public_functions_document_their_parameters(name):
-    import inspect
-
-    func = getattr(N, name)
-    doc = inspect.getdoc(func)
-    section = doc.split("Parameters\n----------", 1)[1].split("\n\n")[0]
-    assert all(p in section for p in inspect.signature(func).parameters), name
-    assert "[" in section, f"{name}: no units"

@@ -169,14 +169,3 @@ def test_slant_distance():
     assert G.base_curve(G.slant_distance(15.0, 20.0)) == pytest.approx(G.base_curve(25.0))
     with pytest.raises(CaseError, match="dy, dz: offsets must be finite"):
         G.slant_distance(np.nan, 1.0)
-
-
-@pytest.mark.parametrize("name", [n for n in G.__all__ if callable(getattr(G, n)) and n[0].islower()])
-def test_public_functions_document_their_parameters(name):
-    import inspect
-
-    func = getattr(G, name)
-    doc = inspect.getdoc(func)
-    section = doc.split("Parameters\n----------", 1)[1].split("\n\n")[0]
-    assert all(p in section for p in inspect.signature(func).parameters), name
-    assert "[" in section, f"{name}: no units"
